@@ -1,0 +1,67 @@
+"""The ``covproof`` command: simulate, verify, check, bounds.
+
+Subcommands load lazily so ``covproof --help`` does not import cvxpy or
+hypothesis. Every :class:`~covproof.errors.InputError` becomes one line on
+stderr and exit status 2; no traceback, no half-written output.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import click
+
+from covproof.errors import InputError
+
+COMMANDS: dict[str, tuple[str, str]] = {
+    "simulate": ("covproof.cli.simulate", "Simulate a layout and write its trace and picture."),
+    "verify": ("covproof.cli.verify", "Check every property on a trace."),
+    "check": ("covproof.cli.check", "Search obstacle layouts for a counterexample."),
+    "bounds": ("covproof.cli.bounds", "The paper's bounds, derived, for a parameter set."),
+}
+
+
+class LazyGroup(click.Group):
+    """A group whose subcommands are imported only when used."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in COMMANDS:
+            return None
+        module = importlib.import_module(COMMANDS[cmd_name][0])
+        return module.command
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        rows = [(name, help_) for name, (_, help_) in COMMANDS.items()]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+
+@click.group(cls=LazyGroup)
+@click.version_option(package_name="covproof")
+def cli() -> None:
+    """covproof: does the zigzag formation of the ICINCO 2007 paper sense every point?
+
+    With no files, every command uses the paper's reference setting (§3):
+    N = 10, s_t = 1.70 m, s_r = d = 3.3 m, robot diameter 0.3 m.
+    """
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: run the CLI, mapping input errors to exit status 2."""
+    try:
+        cli.main(args=argv, prog_name="covproof", standalone_mode=False)
+    except InputError as exc:
+        click.echo(f"covproof: error: {exc.one_line()}", err=True)
+        sys.exit(2)
+    except click.exceptions.Abort:
+        click.echo("covproof: aborted", err=True)
+        sys.exit(130)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(2 if exc.exit_code in (1, 2) else exc.exit_code)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)

@@ -1,0 +1,250 @@
+"""Parameters of the model, read from TOML with keys named as in the paper.
+
+Every key is documented in :data:`SPECS` (the same table prints in
+``docs/parameters.md``). Values outside the paper's preconditions are allowed:
+the PRM property reports them. Only values the model cannot run with at all
+(wrong type, NaN, non-positive where a length or speed is meant, unknown key)
+are load errors.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+from covproof.errors import InputError
+
+ZIGZAG_VARIANTS = ("keep-d", "keep-angle")
+V0_MODES = ("regulated", "preset")
+MIDDLE_WALL_FOLLOW = ("until-meet", "basic")
+COMMUNICATION = ("relay", "neighbour")
+
+
+@dataclass(frozen=True, slots=True)
+class Spec:
+    """How one parameter is checked and documented."""
+
+    key: str
+    kind: type
+    doc: str
+    positive: bool = True
+    choices: tuple[str, ...] = ()
+    optional: bool = False
+
+
+SPECS: tuple[Spec, ...] = (
+    Spec("N", int, "number of robots (paper §2.1); at least 2"),
+    Spec("d", float, "preferred distance between chain neighbours, m (§2.1; §3 sets d = s_r)"),
+    Spec("s_t", float, "target-sensor range, m (§2.1; §3: 1.70)"),
+    Spec("s_r", float, "robot/obstacle sensor and communication range, m (§2.1; §3: 3.3)"),
+    Spec("v", float, "leader speed in free space, m/s (§2.2)"),
+    Spec("v0", float, "leader speed while passing an obstacle in the 'preset' v0 mode, m/s (§2.2)"),
+    Spec("v_max", float, "largest speed of any robot, m/s (§2.2 remark, §3)"),
+    Spec("d_o", float, "obstacle-detection distance, m; the paper asks d_o < s_r (§2.2)"),
+    Spec("gamma", float, "half-angle of the obstacle-detection cone, rad, in (0, pi/4) (§2.2)"),
+    Spec("robot_diameter", float, "robot disc diameter, m (§3: 0.3)"),
+    Spec(
+        "strip_width",
+        float,
+        "width of a scanning strip, m; default (N/2 - 1) d (§2.2, §2.4)",
+        optional=True,
+    ),
+    Spec(
+        "zigzag",
+        str,
+        "how the zigzag fits the strip: 'keep-d' keeps link length d and narrows the angle, "
+        "'keep-angle' keeps pi/4 and shortens the links (docs/interpretation.md §1)",
+        positive=False,
+        choices=ZIGZAG_VARIANTS,
+    ),
+    Spec(
+        "v0_mode",
+        str,
+        "'regulated': leaders slow down to keep their y within lag_bound of their middle robot "
+        "(§3); 'preset': leaders drive at v0 while split (§2.2)",
+        positive=False,
+        choices=V0_MODES,
+    ),
+    Spec("lag_bound", float, "regulated v0: largest y-lead of a leader over its middle robot, m"),
+    Spec(
+        "middle_wall_follow",
+        str,
+        "'until-meet': robots N/2 and N/2+1 follow the obstacle until they meet (§2.4); "
+        "'basic': until the three wall-following conditions clear (§2.2)",
+        positive=False,
+        choices=MIDDLE_WALL_FOLLOW,
+    ),
+    Spec(
+        "communication",
+        str,
+        "'relay': messages travel along connected robots (paper); 'neighbour': only to robots "
+        "in direct sight (the authors' later, stricter version)",
+        positive=False,
+        choices=COMMUNICATION,
+    ),
+    Spec("dt", float, "control period of every robot during manoeuvres, s"),
+    Spec("wall_clearance", float, "gap kept between a wall-following robot's disc and the obstacle, m"),
+    Spec("stretch_rate", float, "largest rate at which the formation angle changes, rad/s (§2.4)"),
+    Spec("meet_tolerance", float, "how close to their desired relative position the split pair must be to count as met, m (§2.2)"),
+    Spec("projection_limit", int, "largest number of outward boundary projections per leader and obstacle (§2.5)"),
+    Spec("time_factor", float, "simulated-time limit as a multiple of the obstacle-free sweep time"),
+)
+
+SPEC_BY_KEY = {spec.key: spec for spec in SPECS}
+
+
+@dataclass(frozen=True, slots=True)
+class Params:
+    """One resolved parameter set. Defaults: the paper's §3 reference setting."""
+
+    N: int = 10
+    d: float = 3.3
+    s_t: float = 1.70
+    s_r: float = 3.3
+    v: float = 0.5
+    v0: float = 0.25
+    v_max: float = 1.0
+    d_o: float = 2.5
+    gamma: float = math.pi / 6
+    robot_diameter: float = 0.3
+    strip_width: float | None = None
+    zigzag: str = "keep-d"
+    v0_mode: str = "regulated"
+    lag_bound: float = 2.0
+    middle_wall_follow: str = "until-meet"
+    communication: str = "relay"
+    dt: float = 0.1
+    wall_clearance: float = 0.15
+    stretch_rate: float = 0.5
+    meet_tolerance: float = 0.8
+    projection_limit: int = 16
+    time_factor: float = 6.0
+
+    @property
+    def width(self) -> float:
+        """The strip width actually used: ``strip_width`` or ``(N/2 - 1) d``."""
+        if self.strip_width is not None:
+            return self.strip_width
+        return paper_strip_width(self.N, self.d)
+
+    @property
+    def robot_radius(self) -> float:
+        return self.robot_diameter / 2.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every resolved value under its TOML key (strip_width resolved too)."""
+        data = asdict(self)
+        data["strip_width"] = self.width
+        return data
+
+    def with_(self, **changes: Any) -> Params:
+        """A copy with some keys changed, validated like a file would be."""
+        return params_from_mapping({**self.to_dict(), **changes}, source="<arguments>")
+
+
+def paper_strip_width(n: int, d: float) -> float:
+    """The paper's strip width (N/2 - 1) d (§2.2)."""
+    return (n / 2.0 - 1.0) * d
+
+
+def params_from_mapping(data: dict[str, Any], source: str = "<mapping>") -> Params:
+    """Validate a mapping of TOML keys and build :class:`Params`.
+
+    Raises
+    ------
+    InputError
+        For an unknown key, a wrong type, NaN or infinity, a non-positive length
+        or speed, or a choice outside its list. Values outside the paper's
+        preconditions are *not* errors.
+    """
+    if not isinstance(data, dict):
+        raise InputError(source, "parameters must be a table of key = value")
+    known = ", ".join(spec.key for spec in SPECS)
+    values: dict[str, Any] = {}
+    for key, raw in data.items():
+        spec = SPEC_BY_KEY.get(key)
+        if spec is None:
+            close = [s.key for s in SPECS if s.key.lower() == str(key).lower()]
+            hint = f"did you mean {close[0]!r}?" if close else f"known keys: {known}"
+            raise InputError(source, f"unknown key {key!r}", field=key, fix=hint)
+        values[key] = _check_value(spec, raw, source)
+    params = Params(**values)
+    if params.N < 2:
+        raise InputError(source, f"N = {params.N}: the model needs at least 2 robots", field="N", fix="set N >= 2")
+    return params
+
+
+def _check_value(spec: Spec, raw: Any, source: str) -> Any:
+    if raw is None and spec.optional:
+        return None
+    if spec.kind is str:
+        if not isinstance(raw, str) or raw not in spec.choices:
+            raise InputError(
+                source,
+                f"{spec.key} = {raw!r} is not one of {', '.join(map(repr, spec.choices))}",
+                field=spec.key,
+                fix=f"{spec.key} is: {spec.doc}",
+            )
+        return raw
+    if spec.kind is int:
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            raise InputError(
+                source, f"{spec.key} = {raw!r} must be a whole number", field=spec.key, fix=spec.doc
+            )
+        if raw <= 0:
+            raise InputError(source, f"{spec.key} = {raw} must be positive", field=spec.key, fix=spec.doc)
+        return raw
+    if isinstance(raw, bool) or not isinstance(raw, int | float):
+        raise InputError(source, f"{spec.key} = {raw!r} must be a number", field=spec.key, fix=spec.doc)
+    value = float(raw)
+    if not math.isfinite(value):
+        raise InputError(source, f"{spec.key} = {raw} is not a finite number", field=spec.key, fix=spec.doc)
+    if spec.positive and value <= 0.0:
+        raise InputError(source, f"{spec.key} = {raw} must be positive", field=spec.key, fix=spec.doc)
+    return value
+
+
+def load_params(path: str | Path | None) -> Params:
+    """Read a TOML parameter file; ``None`` gives the reference setting."""
+    if path is None:
+        return Params()
+    source = str(path)
+    try:
+        text = Path(path).read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise InputError(source, "no such parameter file", fix="check the path, or omit it for the reference setting") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(source, f"cannot read the parameter file: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, f"not valid TOML: {exc}", fix="see docs/parameters.md for the format") from None
+    return params_from_mapping(data, source=source)
+
+
+def params_to_toml(params: Params) -> str:
+    """The parameter set as a TOML file that :func:`load_params` reads back."""
+    lines = []
+    for f in fields(params):
+        value = getattr(params, f.name)
+        if value is None:
+            continue
+        if isinstance(value, str):
+            lines.append(f'{f.name} = "{value}"')
+        else:
+            lines.append(f"{f.name} = {value!r}")
+    return "\n".join(lines) + "\n"
+
+
+__all__ = [
+    "SPECS",
+    "Params",
+    "load_params",
+    "paper_strip_width",
+    "params_from_mapping",
+    "params_to_toml",
+    "replace",
+]
