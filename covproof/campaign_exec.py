@@ -1,0 +1,362 @@
+"""Where a campaign's batches run: in-process, local spawned workers, or Dask.
+
+Every worker turns example indices into layouts the same way: example ``i``
+of seed ``s`` is the byte string drawn from ``random.Random(f"covproof:{s}:{i}")``,
+fed to the layout strategy through hypothesis' ``fuzz_one_input``. So which
+worker evaluates which example, and how many workers there are, never changes
+what any example is. (Forked workers that inherit a hypothesis run would draw
+identical examples; here nothing is drawn from hypothesis' own random state,
+and local workers are spawned, not forked.)
+
+The executors share one small interface (:class:`Executor`): ``submit`` a
+:class:`BatchTask`, wait for its ``result``, ``restart`` after a worker died.
+A dead worker surfaces as :class:`WorkerDied` whichever executor ran it.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import random
+import time
+import traceback
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from covproof.errors import InputError
+from covproof.layout import Layout
+from covproof.params import Params
+from covproof.verdicts import Verdict
+
+#: Bytes per example: several times what the largest layout draws, so an
+#: example never runs out of input (an overrun would be an invalid example).
+BUFFER_BYTES = 2048
+
+#: Seconds to wait for a Dask scheduler before calling the address unreachable.
+CONNECT_TIMEOUT = 5.0
+
+Evaluator = Callable[[Params, Layout], tuple[Verdict, ...]]
+
+
+@dataclass(frozen=True, slots=True)
+class PropertyOutcome:
+    """One property's verdict on one example, without the heavy details."""
+
+    code: str
+    verdict: str
+    margin: float | None
+    message: str
+
+
+@dataclass(frozen=True, slots=True)
+class ExampleResult:
+    """What one example gave.
+
+    Attributes
+    ----------
+    index
+        Example index in the campaign.
+    outcomes
+        One per property checked (empty when ``error`` or ``invalid``).
+    error
+        The evaluator's traceback if it raised, else ``None``.
+    invalid
+        The input bytes did not make a layout (should not happen).
+    seconds
+        Wall time of the evaluation.
+    """
+
+    index: int
+    outcomes: tuple[PropertyOutcome, ...] = ()
+    error: str | None = None
+    invalid: bool = False
+    seconds: float = 0.0
+
+    def failing(self, codes: tuple[str, ...]) -> tuple[str, ...]:
+        """Codes among ``codes`` violated here, and ``"ERR"`` if the evaluator raised."""
+        if self.error is not None:
+            return ("ERR",)
+        return tuple(o.code for o in self.outcomes if o.code in codes and o.verdict == "violated")
+
+
+@dataclass(frozen=True, slots=True)
+class SearchSpec:
+    """Everything a worker needs to turn an index into a verdict (picklable).
+
+    Attributes
+    ----------
+    params
+        The parameter set under test.
+    options
+        A :class:`covproof.generators.LayoutOptions`.
+    seed
+        The campaign seed.
+    evaluator
+        ``evaluator(params, layout) -> verdicts``; a module-level function or
+        a picklable object.
+    codes
+        Property codes whose violation stops the search.
+    """
+
+    params: Params
+    options: Any
+    seed: int
+    evaluator: Evaluator
+    codes: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class BatchTask:
+    """Examples ``start`` to ``stop - 1`` of a campaign."""
+
+    spec: SearchSpec
+    batch: int
+    start: int
+    stop: int
+
+
+@dataclass(frozen=True, slots=True)
+class BatchResult:
+    """A batch's results in index order, up to and including its first failure."""
+
+    batch: int
+    results: tuple[ExampleResult, ...]
+    worker: str
+
+
+class WorkerDied(Exception):
+    """A worker process died (or the Dask scheduler gave up on the task)."""
+
+
+def example_buffer(seed: int, index: int) -> bytes:
+    """The input bytes of example ``index`` of campaign ``seed``."""
+    return random.Random(f"covproof:{seed}:{index}").randbytes(BUFFER_BYTES)
+
+
+_DECODERS: dict[tuple[Params, Any], Callable[[bytes], Layout | None]] = {}
+
+
+def layout_decoder(params: Params, options: Any) -> Callable[[bytes], Layout | None]:
+    """``bytes -> Layout`` through the layout strategy (cached per process).
+
+    Uses hypothesis' public ``fuzz_one_input``: the test body only captures
+    the drawn layout, so no evaluation happens inside hypothesis.
+    """
+    key = (params, options)
+    decoder = _DECODERS.get(key)
+    if decoder is not None:
+        return decoder
+    from hypothesis import HealthCheck, given, settings
+
+    from covproof.generators import layouts_from_options
+
+    captured: list[Layout] = []
+
+    @settings(database=None, deadline=None, suppress_health_check=list(HealthCheck))
+    @given(layouts_from_options(params, options))
+    def capture(layout: Layout) -> None:
+        captured.append(layout)
+
+    def decode(buffer: bytes) -> Layout | None:
+        captured.clear()
+        capture.hypothesis.fuzz_one_input(buffer)  # type: ignore[attr-defined]
+        return captured[-1] if captured else None
+
+    _DECODERS[key] = decode
+    return decode
+
+
+def summarize(verdicts: tuple[Verdict, ...]) -> tuple[PropertyOutcome, ...]:
+    """Drop the details of verdicts so results are cheap to send back."""
+    return tuple(
+        PropertyOutcome(v.code, v.verdict, None if v.margin is None else float(v.margin), v.message)
+        for v in verdicts
+    )
+
+
+def evaluate_index(spec: SearchSpec, index: int) -> ExampleResult:
+    """Decode and evaluate example ``index``; an evaluator exception is a result, not a crash."""
+    layout = layout_decoder(spec.params, spec.options)(example_buffer(spec.seed, index))
+    if layout is None:
+        return ExampleResult(index, invalid=True)
+    t0 = time.perf_counter()
+    try:
+        verdicts = spec.evaluator(spec.params, layout)
+    except Exception:
+        return ExampleResult(
+            index, error=traceback.format_exc(limit=8)[-4000:], seconds=time.perf_counter() - t0
+        )
+    return ExampleResult(index, summarize(tuple(verdicts)), seconds=time.perf_counter() - t0)
+
+
+def run_batch(task: BatchTask) -> BatchResult:
+    """Evaluate a batch in index order, stopping after its first failing example."""
+    results = []
+    for index in range(task.start, task.stop):
+        result = evaluate_index(task.spec, index)
+        results.append(result)
+        if result.failing(task.spec.codes):
+            break
+    return BatchResult(task.batch, tuple(results), f"pid {os.getpid()}")
+
+
+class Executor(Protocol):
+    """Runs batches somewhere; the campaign driver only sees this."""
+
+    workers: int
+
+    def submit(self, task: BatchTask) -> Any: ...
+
+    def result(self, handle: Any) -> BatchResult:
+        """The batch's result; raises :class:`WorkerDied` if its worker died."""
+        ...
+
+    def restart(self) -> bool:
+        """Recover after :class:`WorkerDied`; True if every other pending handle is lost too."""
+        ...
+
+    def cancel(self, handles: list[Any]) -> None: ...
+
+    def close(self) -> None: ...
+
+    def describe(self) -> str: ...
+
+
+class InlineExecutor:
+    """Runs batches in this process when their result is asked for (tests, shrinking)."""
+
+    workers = 1
+
+    def submit(self, task: BatchTask) -> BatchTask:
+        return task
+
+    def result(self, handle: BatchTask) -> BatchResult:
+        return run_batch(handle)
+
+    def restart(self) -> bool:
+        return False
+
+    def cancel(self, handles: list[Any]) -> None:
+        return None
+
+    def close(self) -> None:
+        return None
+
+    def describe(self) -> str:
+        return "in-process"
+
+
+def _worker_init() -> None:
+    # Workers share the machine with the driver; keep BLAS from oversubscribing it.
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+class LocalExecutor:
+    """``jobs`` spawned worker processes (spawn, never fork: see the module doc)."""
+
+    def __init__(self, jobs: int) -> None:
+        if jobs < 1:
+            raise InputError("--jobs", f"{jobs} worker processes", fix="use --jobs 1 or more")
+        self.workers = jobs
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_worker_init,
+        )
+
+    def submit(self, task: BatchTask) -> Future[BatchResult]:
+        return self._pool.submit(run_batch, task)
+
+    def result(self, handle: Future[BatchResult]) -> BatchResult:
+        try:
+            return handle.result()
+        except BrokenProcessPool as exc:
+            raise WorkerDied(f"a local worker process died ({exc})") from exc
+
+    def restart(self) -> bool:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = self._new_pool()
+        return True
+
+    def cancel(self, handles: list[Future[BatchResult]]) -> None:
+        for handle in handles:
+            handle.cancel()
+
+    def close(self) -> None:
+        # Running batches finish (at most one batch of work each); queued ones are dropped.
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def describe(self) -> str:
+        return f"{self.workers} local worker process{'es' if self.workers > 1 else ''} (spawn)"
+
+
+class DaskExecutor:
+    """Batches on an existing Dask distributed cluster at ``address``."""
+
+    def __init__(self, address: str, connect_timeout: float = CONNECT_TIMEOUT) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise InputError(
+                "--address",
+                "the Dask distributed package is not installed",
+                fix="pip install 'covproof[dask]', or drop --address to use local workers",
+            ) from None
+        try:
+            self._client = Client(address, timeout=connect_timeout, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(
+                "--address",
+                f"cannot reach a Dask scheduler at {address!r} within {connect_timeout:g} s ({type(exc).__name__}: {exc})",
+                fix="start one with `dask scheduler` and `dask worker ADDRESS`, check the tcp://HOST:PORT, "
+                "or drop --address to use local workers",
+            ) from None
+        self.address = address
+        self.workers = max(
+            sum(
+                info.get("nthreads", 1)
+                for info in self._client.scheduler_info()["workers"].values()
+            ),
+            1,
+        )
+
+    def submit(self, task: BatchTask) -> Any:
+        return self._client.submit(run_batch, task, pure=False)
+
+    def result(self, handle: Any) -> BatchResult:
+        from distributed.scheduler import KilledWorker
+
+        try:
+            return handle.result()
+        except KilledWorker as exc:
+            raise WorkerDied(f"Dask workers died running this batch ({exc})") from exc
+
+    def restart(self) -> bool:
+        # The scheduler reschedules the other tasks of a dead worker itself.
+        return False
+
+    def cancel(self, handles: list[Any]) -> None:
+        if handles:
+            self._client.cancel(handles)
+
+    def close(self) -> None:
+        self._client.close()
+
+    def describe(self) -> str:
+        return f"Dask cluster at {self.address} ({self.workers} worker thread{'s' if self.workers > 1 else ''})"
+
+
+def make_executor(jobs: int | None = None, address: str | None = None) -> Executor:
+    """The executor for ``--jobs`` / ``--address``: Dask if an address is given, else local workers."""
+    if address is not None:
+        return DaskExecutor(address)
+    if jobs is None:
+        jobs = os.cpu_count() or 1
+    return LocalExecutor(jobs)
