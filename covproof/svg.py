@@ -324,7 +324,8 @@ def render_trace_svg(
     if cov is not None:
         out += _uncovered(cov, cv)
     out += _paths(trace, cv)
-    out += _snapshots(trace, select_snapshots(trace, snapshots, max_snapshots), y1, cv)
+    shots = select_snapshots(trace, snapshots, max_snapshots)
+    out += _snapshots(trace, shots, (x0, -math.inf, x1, y1), cv)
     out += _witnesses(trace, ordered, cv)
     top = y1 + cv.m(_MARGIN_PX + _TITLE_PX)
     out += [
@@ -400,15 +401,15 @@ def _paths(trace: Trace, cv: _Canvas) -> list[str]:
     return out
 
 
-def _snapshots(trace: Trace, shots: list[Snapshot], top: float, cv: _Canvas) -> list[str]:
+def _snapshots(trace: Trace, shots: list[Snapshot], frame: Box, cv: _Canvas) -> list[str]:
     if not shots:
         return []
     p, n = trace.params, trace.n_robots
     colours = robot_colours(n)
     frames = interpolate_positions(trace, np.array([s.t for s in shots]))
     out = ['<g id="snapshots">']
-    # The band above the drawing holds the strip labels: keep snapshot labels out of it.
-    placed: list[Box] = [(-math.inf, top, math.inf, math.inf)]
+    # Labels stay inside the drawing's frame: the strip labels sit above it, the legend right of it.
+    placed: list[Box] = [frame]
     for shot, xy in zip(shots, frames, strict=True):
         pts = xy.tolist()
         out.append(cv.open("g", class_="snapshot", data_t=repr(shot.t)))
@@ -435,32 +436,38 @@ def _snapshots(trace: Trace, shots: list[Snapshot], top: float, cv: _Canvas) -> 
                 cv.text(x + off, y + off, str(i + 1), class_="robot-label")
                 for i, (x, y) in enumerate(pts)
             ]
-        cx = float(xy[:, 0].mean())
-        base = _place_label(shot.label, cx, xy, p.s_t, placed, cv)
+        cx, base = _place_label(shot.label, xy, p.s_t, placed, cv)
         out += [cv.text(cx, base, shot.label, class_="snapshot-label"), "</g>"]
     out.append("</g>")
     return out
 
 
 def _place_label(
-    text: str, cx: float, xy: np.ndarray, s_t: float, placed: list[Box], cv: _Canvas
-) -> float:
-    """Baseline (world y) of a snapshot label: above the formation, else below, else stacked.
+    text: str, xy: np.ndarray, s_t: float, placed: list[Box], cv: _Canvas
+) -> tuple[float, float]:
+    """Anchor (world x, baseline y) of a snapshot label: above the formation, else below, else stacked.
 
-    ``placed`` holds the boxes ``(x0, y0, x1, y1)`` already taken and receives this one.
+    ``placed`` holds the boxes ``(x0, y0, x1, y1)`` already taken, the first one
+    the drawing's frame, and receives this one.
     """
     half, height, step = cv.m(2.9 * len(text)), cv.m(10), cv.m(12)
+    left, right = placed[0][0] + half, placed[0][2] - half
+    cx = float(np.clip(xy[:, 0].mean(), left, right)) if left < right else float(xy[:, 0].mean())
     above = float(xy[:, 1].max()) + s_t + cv.m(3)
     below = float(xy[:, 1].min()) - s_t - cv.m(11)
     tries = [above, below] + [b for k in (1, 2, 3) for b in (above + k * step, below - k * step)]
     for base in tries:
         box = (cx - half, base - cv.m(2), cx + half, base + height)
-        if not any(
-            box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed
+        if (
+            not any(
+                box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3]
+                for b in placed[1:]
+            )
+            and box[3] <= placed[0][3]
         ):
             break
     placed.append(box)
-    return base
+    return cx, base
 
 
 def _has_room_for_labels(xy: np.ndarray, cv: _Canvas) -> bool:
