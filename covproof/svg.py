@@ -36,11 +36,7 @@ from covproof.verdicts import CODES, Verdict
 
 SNAPSHOT_MODES: tuple[str, ...] = ("events", "uniform", "none")
 
-VERDICT_COLOURS: dict[str, str] = {
-    "holds": "#2e7d32",
-    "violated": "#c62828",
-    "undecided": "#e69500",
-}
+VERDICT_COLOURS = {"holds": "#2e7d32", "violated": "#c62828", "undecided": "#e69500"}
 
 #: Event kinds worth a formation snapshot, most telling tier first.
 SNAPSHOT_TIERS: tuple[tuple[str, ...], ...] = (
@@ -59,6 +55,8 @@ _PANEL_PX = 240.0  # legend panel on the right
 _MIN_WIDTH_PX = 640.0
 _MAX_PLOT_HEIGHT_PX = 1300.0
 _ATTR_QUOTE = {'"': "&quot;"}
+_NUMBER = (int, float, np.number)
+_SEQUENCE = (list, tuple, np.ndarray)
 SVG_NS = "http://www.w3.org/2000/svg"
 UNCOVERED_FILL = "#e53935"
 
@@ -519,23 +517,12 @@ def _witnesses(trace: Trace, verdicts: list[Verdict], cv: _Canvas) -> list[str]:
         colour = VERDICT_COLOURS.get(v.verdict, "#000000")
         tip = cv.tag("title", f"{v.code} {v.verdict}: {v.message}")
         t, robots, point = w.get("time", w.get("t")), w.get("robots"), w.get("point")
-        idx = (
-            [int(r) for r in robots if _is_number(r) and 0 <= int(r) < n]
-            if isinstance(robots, list | tuple)
-            else []
-        )
+        robots = robots if isinstance(robots, _SEQUENCE) else []
+        idx = [int(r) for r in robots if _is_number(r) and 0 <= int(r) < n]
         if _is_number(t) and idx:
             xy = interpolate_positions(trace, float(t))[idx]
-            out.append(
-                cv.open(
-                    "g",
-                    class_="witness-robots",
-                    data_code=v.code,
-                    data_t=repr(float(t)),
-                    stroke=colour,
-                )
-            )
-            out.append(tip)
+            attrs = {"data_code": v.code, "data_t": repr(float(t)), "stroke": colour}
+            out += [cv.open("g", class_="witness-robots", **attrs), tip]
             r = trace.params.robot_radius + cv.m(4)
             out += [
                 cv.tag("circle", data_robot=i, cx=x, cy=-y, r=r)
@@ -589,16 +576,8 @@ def _legend(
     body: list[str] = []
 
     def swatch(fill: str, opacity: float, width_px: float = 22.0) -> str:
-        h = cv.m(11)
-        return cv.tag(
-            "rect",
-            x=xa,
-            y=-y - cv.m(10),
-            width=cv.m(width_px),
-            height=h,
-            fill=fill,
-            fill_opacity=f"{opacity:g}",
-        )
+        box = {"x": xa, "y": -y - cv.m(10), "width": cv.m(width_px), "height": cv.m(11)}
+        return cv.tag("rect", fill=fill, fill_opacity=f"{opacity:g}", **box)
 
     if verdicts:
         y -= row
@@ -657,10 +636,8 @@ def _robot_lines(trace: Trace) -> np.ndarray:
 def _geometry_rings(geom: shapely.Geometry) -> list[np.ndarray]:
     """Every exterior and interior ring of a (multi)polygon, without the closing vertex."""
     parts = shapely.get_parts(geom)
-    polys = (
-        parts[shapely.get_type_id(parts) == shapely.GeometryType.POLYGON] if len(parts) else parts
-    )
-    rings = shapely.get_rings(polys) if len(polys) else polys
+    polys = parts[shapely.get_type_id(parts) == shapely.GeometryType.POLYGON]
+    rings = shapely.get_rings(polys)
     if not len(rings):
         return []
     coords, owner = shapely.get_coordinates(rings, return_index=True)
@@ -684,20 +661,11 @@ def _rings_of(raw: Any) -> list[np.ndarray]:
 
 
 def _is_number(x: Any) -> bool:
-    return (
-        isinstance(x, int | float | np.number)
-        and not isinstance(x, bool)
-        and math.isfinite(float(x))
-    )
+    return isinstance(x, _NUMBER) and not isinstance(x, bool) and math.isfinite(float(x))
 
 
 def _is_point(x: Any) -> bool:
-    return (
-        isinstance(x, list | tuple | np.ndarray)
-        and len(x) >= 2
-        and _is_number(x[0])
-        and _is_number(x[1])
-    )
+    return isinstance(x, _SEQUENCE) and len(x) >= 2 and _is_number(x[0]) and _is_number(x[1])
 
 
 def _nice_length(target: float) -> float:
