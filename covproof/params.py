@@ -17,7 +17,7 @@ from typing import Any
 
 from covproof.errors import InputError
 
-ZIGZAG_VARIANTS = ("keep-d", "keep-angle")
+ZIGZAG_VARIANTS = ("keep-angle", "keep-d")
 V0_MODES = ("regulated", "preset")
 MIDDLE_WALL_FOLLOW = ("until-meet", "basic")
 COMMUNICATION = ("relay", "neighbour")
@@ -111,7 +111,7 @@ class Params:
     gamma: float = math.pi / 6
     robot_diameter: float = 0.3
     strip_width: float | None = None
-    zigzag: str = "keep-d"
+    zigzag: str = "keep-angle"
     v0_mode: str = "regulated"
     lag_bound: float = 2.0
     middle_wall_follow: str = "until-meet"

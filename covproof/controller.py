@@ -1,0 +1,197 @@
+"""The per-robot control laws of §2, in a strip's local frame.
+
+Each function decides for robots from what they sense and know: their own
+position, the neighbour they sense, the obstacles within s_r, and their
+:class:`~covproof.groups.Knowledge`. The engine owns the state; these
+functions only compute displacements for one control period.
+
+Frame: x across the strip from its local-left edge, y forward (the paper's
+frame of equation (3)). Travel direction on an obstacle contour: +1 is
+counter-clockwise (obstacle on the robot's left), -1 clockwise (on its right).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from covproof.formation import Formation, stretched_link
+from covproof.groups import Interval, Structure
+from covproof.params import Params
+from covproof.world import World
+
+CW, CCW = -1, 1
+#: Contour slopes below this (y-component of the unit tangent) count as
+#: "the y-coordinate decreases" for dead-end detection (§2.5).
+BACKWARD_SLOPE = -0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Targets:
+    """Desired positions of the followers of one knowledge view.
+
+    ``desired[s]`` is slot s's position by (3) (or the average of both
+    neighbours' targets in formation mode); ``followed[s]`` is the neighbour
+    slot it must sense (-1 for none: leaders); ``side[s]`` the wall-following
+    direction the paper gives it.
+    """
+
+    desired: np.ndarray
+    followed: np.ndarray
+    other: np.ndarray  # the second neighbour in formation mode, else -1
+    side: np.ndarray
+
+
+def sign_of_slot(slots: np.ndarray) -> np.ndarray:
+    """+1 for slots ahead of their neighbours in the zigzag (odd slots), else -1."""
+    return np.where(np.asarray(slots) % 2 == 1, 1.0, -1.0)
+
+
+def follower_targets(
+    params: Params,
+    form: Formation,
+    structure: Structure,
+    pos: np.ndarray,
+    predicted: np.ndarray,
+    group_vel: np.ndarray,
+    angles: np.ndarray,
+    slots: np.ndarray,
+) -> Targets:
+    """Desired positions by equation (3) for ``slots`` under ``structure``.
+
+    ``predicted`` is each neighbour's position one control period ahead (its
+    sensed position plus its sensed velocity times dt), so a chain of
+    followers does not lag a step per link. ``angles[k]`` is the link angle
+    slot ``slots[k]`` knows for its subgroup (stretched by §2.4).
+    """
+    n = params.N
+    desired = np.array(pos[slots], dtype=float)
+    followed = np.full(len(slots), -1, dtype=np.int64)
+    other = np.full(len(slots), -1, dtype=np.int64)
+    side = np.zeros(len(slots), dtype=np.int64)
+    signs = sign_of_slot(slots)
+    for k, s in enumerate(slots.tolist()):
+        iv = structure.interval(s)
+        if is_leader_slot(s, iv, n):
+            continue
+        anchor = iv.anchor
+        if anchor == "both":
+            c, h = form.lateral, form.forward
+            # Both neighbours' current positions, carried forward with the
+            # leaders' velocity: feeding forward the neighbours' own velocities
+            # would make the two-sided averaging oscillate.
+            drift = 0.5 * (group_vel[iv.a] + group_vel[iv.b]) * params.dt
+            from_left = pos[s - 1] + drift + (c, signs[k] * h)
+            from_right = pos[s + 1] + drift + (-c, signs[k] * h)
+            desired[k] = 0.5 * (from_left + from_right)
+            followed[k], other[k] = s - 1, s + 1
+            side[k] = CW if s - iv.a < iv.size / 2 else CCW
+        else:
+            c, h = stretched_link(params, form, float(angles[k]))
+            if anchor == "left":
+                desired[k] = predicted[s - 1] + (c, signs[k] * h)
+                followed[k], side[k] = s - 1, CW
+            else:
+                desired[k] = predicted[s + 1] + (-c, signs[k] * h)
+                followed[k], side[k] = s + 1, CCW
+    return Targets(desired, followed, other, side)
+
+
+def is_leader_slot(slot: int, iv: Interval, n: int) -> bool:
+    """Strip leaders (slots 0 and N-1) and made leaders lead; the rest follow."""
+    if slot in (0, n - 1):
+        return True
+    return (slot == iv.a and iv.left_leader) or (slot == iv.b and iv.right_leader)
+
+
+def needed_angle(params: Params, form: Formation, extent: float, links: int) -> float:
+    """The link angle at which ``links`` links span ``extent`` laterally (§2.4)."""
+    if links <= 0:
+        return form.angle
+    lo, hi = form.angle, math.pi / 2
+    if links * stretched_link(params, form, lo)[0] >= extent:
+        return lo
+    if links * stretched_link(params, form, hi)[0] <= extent:
+        return hi
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if links * stretched_link(params, form, mid)[0] < extent:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def step_towards(pos: np.ndarray, target: np.ndarray, max_step: float) -> np.ndarray:
+    """Displacements that reach ``target`` or move ``max_step`` straight at it."""
+    delta = np.asarray(target, dtype=float) - pos
+    dist = np.hypot(delta[..., 0], delta[..., 1])
+    scale = np.where(dist > max_step, max_step / np.maximum(dist, 1e-300), 1.0)
+    return delta * scale[..., None]
+
+
+def contour_step(world: World, obstacle: int, p: np.ndarray, direction: int, length: float) -> np.ndarray:
+    """Displacement of a wall-follower: towards the contour point ``length`` ahead.
+
+    A robot on the contour slides along it; one off it closes in diagonally.
+    The move is a chord of a convex contour, so it never cuts the obstacle.
+    """
+    contour = world.contour(obstacle)
+    s = contour.locate(p)
+    target = contour.point_at(s + direction * length)
+    return step_towards(p, target, length)
+
+
+def limit_step(
+    p: np.ndarray,
+    move: np.ndarray,
+    y_cap: float,
+    anchor: np.ndarray | None,
+    reach: float,
+    rear: tuple[float, float, int] | None = None,
+) -> np.ndarray:
+    """Shorten a wall-follower's move so it stays behind ``y_cap`` and within ``reach``.
+
+    A wall-following robot must not run ahead of its desired position nor
+    lose the neighbour it follows (§2.4: it keeps that neighbour in range).
+    Moves that already start outside a limit may not make it worse.
+
+    ``rear = (cx, cy, direction)`` is for a middle robot following the edge
+    until it meets its partner (§2.4): behind the obstacle's centre (y > cy)
+    it waits rather than move backwards or past the centre line x = cx onto
+    the partner's side, where it would meet the partner head-on.
+    """
+    for frac in (1.0, 0.5, 0.25, 0.1):
+        q = p + frac * move
+        ahead_ok = q[1] <= max(p[1], y_cap)
+        if rear is not None and p[1] > rear[1]:
+            cx, _, direction = rear
+            back = q[1] < p[1] - 1e-9
+            past = (q[0] > max(p[0], cx)) if direction == CW else (q[0] < min(p[0], cx))
+            ahead_ok = ahead_ok and not back and not past
+        if anchor is None:
+            near_ok = True
+        else:
+            now = math.dist(p, anchor)
+            near_ok = math.dist(q, anchor) <= max(now, reach)
+        if ahead_ok and near_ok:
+            return frac * move
+    return np.zeros(2)
+
+
+def leader_speed(params: Params, split: bool, lead: float) -> float:
+    """Leader speed along its boundary (§2.2, §3).
+
+    Joined groups drive at v. Split: ``preset`` drives at v0; ``regulated``
+    slows down linearly once the leader is more than half of ``lag_bound``
+    ahead (in y) of its subgroup's middle robot, and stops at ``lag_bound``.
+    """
+    if not split:
+        return params.v
+    if params.v0_mode == "preset":
+        return min(params.v0, params.v)
+    bound = params.lag_bound
+    frac = (bound - lead) / (0.5 * bound)
+    return params.v * float(np.clip(frac, 0.0, 1.0))

@@ -1,0 +1,687 @@
+"""The discrete-event engine: the one mutable core; it returns a frozen Trace.
+
+A run sweeps the strips in order. In steady formation motion (the group
+joined and in its preferred formation, leaders on their boundaries, no
+obstacle within sensing range) the engine jumps straight to the next event:
+an obstacle coming within s_r of a robot, or the strip end. Otherwise it steps
+every robot's controller with the control period ``dt``. Every sample is a
+row of the trace; between samples each robot moves on a straight segment at
+constant speed, so the trace is exact.
+
+Decentralisation: each robot decides from its own sensing and its own
+:class:`~covproof.groups.Knowledge` and information table, which messages
+merge along sensed links (``communication = "relay"``: through the whole
+connected component each period; ``"neighbour"``: one link per period).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from covproof.controller import (
+    CCW,
+    CW,
+    BACKWARD_SLOPE,
+    contour_step,
+    follower_targets,
+    is_leader_slot,
+    leader_speed,
+    limit_step,
+    needed_angle,
+    step_towards,
+)
+from covproof.formation import plan_strips, preferred_formation, slot_to_robot, to_local, to_world
+from covproof.groups import Knowledge, Split, Structure, derive_structure, split_pair
+from covproof.layout import Layout
+from covproof.params import Params
+from covproof.trace import Event, Strip, Trace
+from covproof.world import World
+
+#: Largest deviation (m) from the preferred formation that still counts as
+#: steady motion; the jump segment ends exactly on the formation.
+STEADY_TOL = 0.01
+#: Tolerance (m) for "every robot is back in formation" at a strip end.
+STRIP_END_TOL = 0.05
+
+
+@dataclass(slots=True)
+class LeaderState:
+    """Mutable state of a strip leader (slot 0 or N-1) within one strip."""
+
+    base_x: float
+    line_x: float
+    outward: float  # -1: the local-left leader projects to -x; +1: the right one
+    mode: str = "line"  # line | around | out
+    obstacle: int = -1
+    projections: dict[int, int] = field(default_factory=dict)
+    capped: bool = False
+
+
+def simulate(params: Params, layout: Layout, *, jump: bool = True) -> Trace:
+    """Run the model on a layout and return its trace.
+
+    Parameters
+    ----------
+    params, layout
+        What to simulate.
+    jump
+        ``True`` (default): jump over steady formation motion. ``False``: step
+        every control period everywhere (same model; for benchmarks).
+    """
+    return Engine(params, layout, jump=jump).run()
+
+
+class Engine:
+    """One run. Call :meth:`run` once."""
+
+    def __init__(self, params: Params, layout: Layout, *, jump: bool = True):
+        self.p = params
+        self.layout = layout
+        self.jump = jump
+        self.strips = plan_strips(params, layout)
+        _, self.y_min, _, self.y_max = layout.bounds
+        self.length = self.y_max - self.y_min
+        self.t = 0.0
+        self.times: list[float] = []
+        self.samples: list[np.ndarray] = []
+        self.events: list[Event] = []
+        sweep = sum(self.length / params.v + s.width / params.v_max for s in self.strips)
+        self.time_limit = params.time_factor * sweep + 120.0
+        self.done = False
+        self.next_split_id = 1
+
+    # ------------------------------------------------------------------ run loop
+    def run(self) -> Trace:
+        self.enter_strip(0, None)
+        self.record()
+        self.emit("start", range(self.p.N), strip=0)
+        while not self.done:
+            if self.t > self.time_limit:
+                self.emit("time_limit", range(self.p.N), limit=self.time_limit)
+                break
+            if self.phase == "sweep":
+                if not (self.jump and self.try_jump()):
+                    self.sweep_step()
+                if not self.done and self.is_strip_done():
+                    self.end_strip()
+            else:
+                self.transition_step()
+        return Trace(
+            params=self.p,
+            layout=self.layout,
+            times=np.array(self.times),
+            positions=np.array(self.samples),
+            events=tuple(self.events),
+            strips=self.strips,
+        )
+
+    # ------------------------------------------------------------ strip set-up
+    def enter_strip(self, k: int, world_pos: np.ndarray | None) -> None:
+        p = self.p
+        n = p.N
+        self.k = k
+        self.strip: Strip = self.strips[k]
+        self.form = preferred_formation(p, self.strip.width)
+        self.offsets = np.asarray(self.form.offsets)
+        self.slot_robot = slot_to_robot(n, self.strip.heading)
+        local_obs = [
+            shapely.transform(ob, lambda c: to_local(c, self.strip, self.y_min, self.y_max)) for ob in self.layout.obstacles
+        ]
+        self.world = World(local_obs, p.robot_radius, p.wall_clearance)
+        if world_pos is None:
+            self.pos = self.offsets.copy()
+        else:
+            self.pos = to_local(world_pos[self.slot_robot], self.strip, self.y_min, self.y_max)
+        self.vel = np.tile([0.0, p.v], (n, 1))
+        self.know = [Knowledge()] * n
+        self.info_pos = np.tile(self.pos, (n, 1, 1))  # info_pos[i, j]: what i knows of j
+        self.info_t = np.zeros((n, n))
+        self.info_angle = np.full((n, n), self.form.angle)
+        self.wall = np.full(n, -1, dtype=np.int64)
+        self.wall_dir = np.zeros(n, dtype=np.int64)
+        self.sticky = np.zeros(n, dtype=bool)
+        self.angle_emitted: dict[int, float] = {}
+        self.refused: set[tuple[int, int, int]] = set()
+        self.apart: set[int] = set()
+        self.leaders = {
+            0: LeaderState(0.0, 0.0, -1.0),
+            n - 1: LeaderState(self.strip.width, self.strip.width, 1.0),
+        }
+        front = self.form.forward
+        self.cap = {s: self.length - (front - self.offsets[s, 1]) for s in (0, n - 1)}
+        self.phase = "sweep"
+
+    # ------------------------------------------------------------- recording
+    def record(self) -> None:
+        world = to_world(self.pos, self.strip, self.y_min, self.y_max)
+        out = np.empty_like(world)
+        out[self.slot_robot] = world
+        if self.times and self.t <= self.times[-1]:
+            self.samples[-1] = out
+            return
+        self.times.append(self.t)
+        self.samples.append(out)
+
+    def emit(self, kind: str, slots, **data) -> None:
+        robots = tuple(sorted(int(self.slot_robot[s]) for s in slots))
+        self.events.append(Event(round(self.t, 9), kind, robots, data))
+
+    def advance(self, moves: np.ndarray, duration: float) -> None:
+        self.pos = self.pos + moves
+        self.vel = moves / duration
+        self.t += duration
+        self.record()
+
+    # ----------------------------------------------------------------- jumping
+    def try_jump(self) -> bool:
+        """Jump over steady formation motion to the next event, if steady now."""
+        p = self.p
+        n = p.N
+        if any(k.splits for k in self.know) or (self.wall >= 0).any():
+            return False
+        if any(st.mode != "line" or st.line_x != st.base_x for st in self.leaders.values()):
+            return False
+        ref = self.pos[0] - self.offsets[0]
+        if np.abs(self.pos - (ref + self.offsets)).max() > STEADY_TOL:
+            return False
+        dist, _ = self.world.nearest(self.pos)
+        reach = p.s_r + 0.05
+        if (dist <= reach).any():
+            return False
+        to_end = self.cap[0] - self.pos[0, 1]
+        travel = min(to_end, self.world.first_approach(self.pos, to_end, reach))
+        if travel <= 2 * p.v * p.dt:
+            return False
+        target = ref + self.offsets + (0.0, travel)
+        moves = target - self.pos
+        duration = travel / p.v
+        speed = np.hypot(moves[:, 0], moves[:, 1]) / duration
+        if speed.max() > p.v_max:
+            return False
+        self.advance(moves, duration)
+        self.vel = np.tile([0.0, p.v], (n, 1))
+        self.info_pos[:] = self.pos
+        self.info_t[:] = self.t
+        return True
+
+    # ---------------------------------------------------------- sensing & talk
+    def sense(self) -> np.ndarray:
+        """``seen[i, j]``: robots i and j sense each other (range s_r, line of sight)."""
+        p = self.p
+        diff = self.pos[:, None, :] - self.pos[None, :, :]
+        dist = np.hypot(diff[..., 0], diff[..., 1])
+        # Closed range (DESIGN.md: sensed iff |p_i - p_j| <= s_r), with a relative
+        # 1e-9 so that a link of exactly s_r = d survives floating-point rounding.
+        cand_i, cand_j = np.nonzero(np.triu(dist <= p.s_r * (1 + 1e-9), 1))
+        blocked, _ = self.world.blocked_segments(self.pos[cand_i], self.pos[cand_j])
+        seen = np.zeros_like(dist, dtype=bool)
+        ok = ~blocked
+        seen[cand_i[ok], cand_j[ok]] = True
+        seen |= seen.T
+        return seen
+
+    def communicate(self, seen: np.ndarray) -> None:
+        """Merge knowledge and information tables along sensed links."""
+        n = self.p.N
+        idx = np.arange(n)
+        self.info_pos[idx, idx] = self.pos
+        self.info_t[idx, idx] = self.t
+        if self.p.communication == "relay":
+            _, labels = connected_components(csr_matrix(seen), directed=False)
+            groups = [np.nonzero(labels == g)[0] for g in np.unique(labels)]
+            for members in groups:
+                self._merge(members, members)
+        else:
+            before_know = list(self.know)
+            before = (self.info_pos.copy(), self.info_t.copy(), self.info_angle.copy())
+            for i in range(n):
+                nbrs = np.concatenate(([i], np.nonzero(seen[i])[0]))
+                self._merge_into(i, nbrs, before_know, before)
+
+    def _merge(self, members: np.ndarray, _unused: np.ndarray) -> None:
+        know = self.know[members[0]]
+        for m in members[1:]:
+            know = know.merge(self.know[m])
+        for m in members:
+            self.know[m] = know
+        rows = self.info_t[members]
+        best = members[np.argmax(rows, axis=0)]
+        cols = np.arange(self.p.N)
+        self.info_pos[members] = self.info_pos[best, cols]
+        self.info_angle[members] = self.info_angle[best, cols]
+        self.info_t[members] = self.info_t[best, cols]
+
+    def _merge_into(self, i: int, nbrs: np.ndarray, know: list[Knowledge], before: tuple) -> None:
+        info_pos, info_t, info_angle = before
+        merged = know[i]
+        for m in nbrs:
+            merged = merged.merge(know[m])
+        self.know[i] = merged
+        best = nbrs[np.argmax(info_t[nbrs], axis=0)]
+        cols = np.arange(self.p.N)
+        self.info_pos[i] = info_pos[best, cols]
+        self.info_angle[i] = info_angle[best, cols]
+        self.info_t[i] = info_t[best, cols]
+
+    def structure_of(self, slot: int) -> Structure:
+        return derive_structure(self.p.N, self.know[slot].active)
+
+    def add_fact(self, slot: int, know: Knowledge) -> None:
+        self.know[slot] = self.know[slot].merge(know)
+
+    # ------------------------------------------------------------ sweep step
+    def sweep_step(self) -> None:
+        p = self.p
+        seen = self.sense()
+        self.communicate(seen)
+        changed = self.detect_obstacles()
+        changed |= self.detect_meetings(seen)
+        if changed and p.communication == "relay":
+            self.communicate(seen)
+        moves = np.zeros_like(self.pos)
+        self.move_followers(seen, moves)
+        self.move_leaders(moves)
+        self.publish_angles()
+        moves = self.make_safe(moves)
+        self.advance(moves, p.dt)
+
+    def detect_obstacles(self) -> bool:
+        """§2.2: a robot sees an obstacle closer than d_o within (-gamma, gamma)."""
+        p = self.p
+        dist, idx = self.world.nearest(self.pos)
+        close = np.nonzero(dist < p.d_o)[0]
+        if len(close) == 0:
+            return False
+        near = self.world.nearest_points(self.pos[close], idx[close])
+        rel = near - self.pos[close]
+        bearing = np.arctan2(rel[:, 0], rel[:, 1])
+        changed = False
+        for k, s in enumerate(close.tolist()):
+            if abs(bearing[k]) >= p.gamma:
+                continue
+            changed |= self.react_to_obstacle(s, int(idx[s]), float(dist[s]), float(bearing[k]))
+        return changed
+
+    def react_to_obstacle(self, s: int, ob: int, dist: float, bearing: float) -> bool:
+        know = self.know[s]
+        if ob in know.passed or any(sp.obstacle == ob for sp in know.active):
+            return False
+        structure = self.structure_of(s)
+        iv = structure.interval(s)
+        if iv.anchor != "both" and iv.obstacle == ob:
+            return False
+        parent = None
+        if iv.anchor != "both":
+            parent = next(sp for sp in know.active if sp.ident in (iv.split_left, iv.split_right))
+        pair = split_pair(iv.a, iv.b)
+        if pair is None:
+            key = (iv.a, iv.b, ob)
+            if key not in self.refused:
+                self.refused.add(key)
+                self.emit("split_refused", [iv.a, iv.b], obstacle=ob, size=iv.size)
+            return False
+        made = None if parent is None else iv.far_end
+        split = Split(
+            ident=self.next_split_id,
+            low=pair[0],
+            a=iv.a,
+            b=iv.b,
+            obstacle=ob,
+            depth=1 if parent is None else parent.depth + 1,
+            made_leader=made,
+            lead_obstacle=-1 if parent is None else parent.obstacle,
+            parent=-1 if parent is None else parent.ident,
+        )
+        self.next_split_id += 1
+        self.emit("obstacle_detected", [s], obstacle=ob, distance=round(dist, 6), bearing=round(bearing, 6))
+        if made is not None:
+            self.emit("made_leader", [made], obstacle=parent.obstacle)
+        self.emit("split", list(pair), group=[int(self.slot_robot[iv.a]), int(self.slot_robot[iv.b])], obstacle=ob, depth=split.depth)
+        self.add_fact(s, Knowledge(frozenset({split})))
+        return True
+
+    def detect_meetings(self, seen: np.ndarray) -> bool:
+        """§2.2: the split pair meets in its desired relative position -> 'passed'."""
+        tol = self.p.meet_tolerance
+        changed = False
+        for slot in range(self.p.N):
+            for sp in self.know[slot].active:
+                lo, hi = sp.low, sp.low + 1
+                if slot != lo:
+                    continue
+                if not seen[lo, hi]:
+                    self.apart.add(sp.ident)
+                    continue
+                if self.wall[lo] >= 0 or self.wall[hi] >= 0:
+                    continue
+                want = self.offsets[hi] - self.offsets[lo]
+                near = np.hypot(*((self.pos[hi] - self.pos[lo]) - want)) <= tol
+                # 'Meet *again*' (§2.2): only after the pair has been apart since the split.
+                if not near:
+                    self.apart.add(sp.ident)
+                if not near or sp.ident not in self.apart:
+                    continue
+                fact = Knowledge(frozenset(), frozenset({sp.ident}), frozenset({sp.obstacle}))
+                self.add_fact(lo, fact)
+                self.add_fact(hi, fact)
+                self.emit("rejoin", [lo, hi], group=[int(self.slot_robot[sp.a]), int(self.slot_robot[sp.b])], obstacle=sp.obstacle)
+                if sp.made_leader is not None:
+                    self.emit("leader_released", [sp.made_leader], follows=int(self.slot_robot[sp.made_leader - 1 if sp.made_leader == sp.b else sp.made_leader + 1]))
+                changed = True
+        return changed
+
+    # --------------------------------------------------------------- followers
+    def move_followers(self, seen: np.ndarray, moves: np.ndarray) -> None:
+        p = self.p
+        n = p.N
+        step = p.v_max * p.dt
+        predicted = self.pos + self.vel * p.dt
+        views: dict[int, list[int]] = {}
+        for s in range(n):
+            views.setdefault(id(self.know[s]), []).append(s)
+        for slots_list in views.values():
+            structure = self.structure_of(slots_list[0])
+            slots = np.array(
+                [s for s in slots_list if not is_leader_slot(s, structure.interval(s), n)], dtype=np.int64
+            )
+            for s in slots_list:
+                iv = structure.interval(s)
+                if s not in (0, n - 1) and is_leader_slot(s, iv, n):
+                    moves[s] = self.move_made_leader(s, structure)
+            if len(slots) == 0:
+                continue
+            far = np.array([max(structure.interval(s).far_end, 0) for s in slots])
+            angles = self.info_angle[slots, far]
+            tg = follower_targets(p, self.form, structure, self.pos, predicted, self.vel, angles, slots)
+            desired = tg.desired.copy()
+            f_seen = seen[slots, tg.followed]
+            o_seen = np.where(tg.other >= 0, seen[slots, np.maximum(tg.other, 0)], False)
+            # Formation mode with one neighbour lost: follow the one still sensed.
+            one = (tg.other >= 0) & (f_seen != o_seen)
+            for k in np.nonzero(one)[0]:
+                s = slots[k]
+                nb = tg.followed[k] if f_seen[k] else tg.other[k]
+                shift = (self.form.lateral if nb < s else -self.form.lateral, (1.0 if s % 2 else -1.0) * self.form.forward)
+                desired[k] = predicted[nb] + shift
+            # Condition 3 of §2.2 is a neighbour hidden by an obstacle; one that is
+            # merely out of range is caught up with at v_max (§2.2 remark), towards
+            # where the robot last heard it was.
+            lost = ~(f_seen | o_seen)
+            for k in np.nonzero(lost)[0]:
+                s = slots[k]
+                nb = tg.followed[k]
+                if not self.is_hidden(s, nb):
+                    lost[k] = False
+                    desired[k] = self.relayed_target(s, nb, tg, k)
+            d_dist, d_ob = self.world.nearest(desired)
+            unreachable = d_dist < self.world.offset * 0.999
+            blocked, b_ob = self.world.blocked_segments(self.pos[slots], desired, buffer=p.robot_radius + 0.02)
+            for k, s in enumerate(slots.tolist()):
+                reason = "unreachable" if unreachable[k] else "blocked" if blocked[k] else "no-neighbour" if lost[k] else ""
+                ob = int(d_ob[k]) if unreachable[k] else int(b_ob[k]) if blocked[k] else self.los_obstacle(s, tg.followed[k])
+                moves[s] = self.follower_move(s, structure, desired[k], int(tg.followed[k]), int(tg.side[k]), reason, ob, seen, step)
+
+    def is_hidden(self, s: int, nb: int) -> bool:
+        blocked, _ = self.world.blocked_segments(self.pos[[s]], self.info_pos[s, [nb]])
+        return bool(blocked[0])
+
+    def relayed_target(self, s: int, nb: int, tg, k: int) -> np.ndarray:
+        """Desired position from the neighbour's last relayed position."""
+        # Dead reckoning: the group advances along y at no more than v, so the
+        # neighbour is assumed to have moved on at v since it was last heard of.
+        base = self.info_pos[s, nb] + (0.0, self.p.v * (self.t - self.info_t[s, nb]))
+        shift = np.asarray(tg.desired[k]) - (self.pos[nb] + self.vel[nb] * self.p.dt)
+        return base + shift
+
+    def los_obstacle(self, s: int, nb: int) -> int:
+        """The obstacle hiding neighbour ``nb`` from ``s``, or the nearest one in range."""
+        blocked, which = self.world.blocked_segments(self.pos[[s]], self.pos[[nb]])
+        if blocked[0]:
+            return int(which[0])
+        dist, idx = self.world.nearest(self.pos[[s]])
+        return int(idx[0]) if dist[0] <= self.p.s_r else -1
+
+    def follower_move(self, s, structure, desired, followed, side, reason, ob, seen, step) -> np.ndarray:
+        p = self.p
+        iv = structure.interval(s)
+        if self.wall[s] < 0 and reason and ob >= 0:
+            self.wall[s] = ob
+            self.wall_dir[s] = side
+            self.sticky[s] = p.middle_wall_follow == "until-meet" and s == iv.far_end
+            self.emit("wall_follow_on", [s], obstacle=ob, reason=reason)
+        elif self.wall[s] >= 0 and not reason and self.may_stop_wall_follow(s, iv, seen):
+            self.emit("wall_follow_off", [s], obstacle=int(self.wall[s]))
+            self.wall[s] = -1
+            self.sticky[s] = False
+        if self.wall[s] < 0:
+            return step_towards(self.pos[s], desired, step)
+        move = contour_step(self.world, int(self.wall[s]), self.pos[s], int(self.wall_dir[s]), step)
+        anchor = self.pos[followed] if seen[s, followed] else None
+        rear = None
+        if self.sticky[s]:
+            cx, cy = self.world.centroids[int(self.wall[s])]
+            rear = (cx, cy, int(self.wall_dir[s]))
+        return limit_step(self.pos[s], move, math.inf, anchor, p.s_r - 0.1, rear)
+
+    def may_stop_wall_follow(self, s: int, iv, seen: np.ndarray) -> bool:
+        """'basic': as soon as the conditions clear; 'until-meet': also see the partner (§2.4)."""
+        if not self.sticky[s] or iv.anchor == "both":
+            return True
+        partner = iv.b + 1 if s == iv.b else iv.a - 1
+        if 0 <= partner < self.p.N and seen[s, partner]:
+            return True
+        ob = int(self.wall[s])
+        return self.pos[s, 1] > self.world.max_y[ob] + self.p.robot_diameter
+
+    def move_made_leader(self, s: int, structure: Structure) -> np.ndarray:
+        """§2.3: a made leader follows the edge of the first obstacle."""
+        ob = next((o for slot, o in structure.made_leaders if slot == s), -1)
+        iv = structure.interval(s)
+        if ob < 0:
+            return np.zeros(2)
+        direction = CW if s == iv.b else CCW
+        if self.wall[s] != ob:
+            self.wall[s], self.wall_dir[s] = ob, direction
+            self.emit("wall_follow_on", [s], obstacle=ob, reason="leader")
+        move = contour_step(self.world, ob, self.pos[s], direction, self.p.v * self.p.dt)
+        nb = s - 1 if s == iv.b else s + 1
+        return limit_step(self.pos[s], move, math.inf, self.pos[nb], self.p.s_r - 0.1)
+
+    def publish_angles(self) -> None:
+        """§2.4: the middle robot of a split subgroup stretches it as far as needed."""
+        p = self.p
+        rate = p.stretch_rate * p.dt
+        for s in range(p.N):
+            structure = self.structure_of(s)
+            iv = structure.interval(s)
+            current = self.info_angle[s, s]
+            target = self.form.angle
+            if iv.anchor != "both" and s == iv.far_end and self.wall[s] >= 0:
+                anchor = iv.a if iv.anchor == "left" else iv.b
+                extent = abs(self.pos[s, 0] - self.info_pos[s, anchor, 0])
+                target = needed_angle(p, self.form, extent, iv.size - 1)
+            new = current + float(np.clip(target - current, -rate, rate))
+            self.info_angle[s, s] = new
+            last = self.angle_emitted.get(s, self.form.angle)
+            if abs(new - last) >= 0.05 or (new == self.form.angle and last != new):
+                self.angle_emitted[s] = new
+                self.emit("stretch", [iv.a, iv.b], angle=round(new, 6))
+
+    # ----------------------------------------------------------------- leaders
+    def move_leaders(self, moves: np.ndarray) -> None:
+        p = self.p
+        n = p.N
+        for s, st in self.leaders.items():
+            structure = self.structure_of(s)
+            iv = structure.interval(s)
+            split = iv.anchor != "both"
+            if not split and st.line_x != st.base_x and st.mode == "line":
+                st.line_x = st.base_x
+                self.emit("boundary_restored", [s])
+            lead = 0.0
+            if split and iv.far_end >= 0:
+                fe = iv.far_end
+                lead = (self.pos[s, 1] - self.offsets[s, 1]) - (self.info_pos[s, fe, 1] - self.offsets[fe, 1])
+            v_lead = leader_speed(p, split, lead)
+            other = n - 1 - s
+            if self.info_t[s, other] >= self.t - 1e-9:
+                # Keep level with the other leader while news of it is current
+                # (it is relayed through the group); stale news is ignored, or
+                # two separated leaders would each wait for the other.
+                ahead = (self.pos[s, 1] - self.offsets[s, 1]) - (self.info_pos[s, other, 1] - self.offsets[other, 1])
+                v_lead = min(v_lead, p.v * float(np.clip(1.0 - (ahead - 0.02) / 0.5, 0.0, 1.0)))
+            v_lead = max(0.0, min(v_lead, (self.cap[s] - self.pos[s, 1]) / p.dt))
+            moves[s] = self.leader_move(s, st, v_lead)
+
+    def leader_move(self, s: int, st: LeaderState, v_lead: float) -> np.ndarray:
+        """Boundary following, going round boundary obstacles, dead ends (§2.5)."""
+        p = self.p
+        dt = p.dt
+        pos = self.pos[s]
+        dir_in = CCW if st.outward < 0 else CW
+        target = np.array([st.line_x, pos[1] + v_lead * dt])
+        straight = step_towards(pos, target, p.v_max * dt)
+        look = straight + (0.0, 0.1 if v_lead > 0 else 0.0)
+        blocked, which = self.world.blocked_segments(pos[None], (pos + look)[None], buffer=p.robot_radius + 0.5 * p.wall_clearance)
+        if not blocked[0]:
+            if st.mode == "around":
+                self.emit("wall_follow_off", [s], obstacle=st.obstacle)
+            if st.mode == "out" and (pos[0] - st.line_x) * st.outward < -0.01:
+                return straight
+            st.mode, st.obstacle = "line", -1
+            return straight
+        ob = int(which[0])
+        if st.mode == "out" and (pos[0] - st.line_x) * st.outward < -0.01:
+            return contour_step(self.world, ob, pos, -dir_in, p.v_max * dt)
+        contour = self.world.contour(ob)
+        tangent = contour.tangent_at(contour.locate(pos), dir_in)
+        if st.mode != "around":
+            if tangent[1] < BACKWARD_SLOPE:
+                return self.project(s, st, ob, pos, dir_in)
+            st.mode, st.obstacle = "around", ob
+            self.emit("wall_follow_on", [s], obstacle=ob, reason="leader")
+        need = v_lead / max(tangent[1], 1e-3) if v_lead > 0 else 0.0
+        speed = min(max(need, 0.5 * p.v), p.v_max)
+        if need > p.v_max and not st.capped:
+            st.capped = True
+            self.emit("leader_speed_capped", [s], needed=round(need, 6) if need < 1e6 else None)
+        return contour_step(self.world, ob, pos, dir_in, speed * dt)
+
+    def project(self, s: int, st: LeaderState, ob: int, pos: np.ndarray, dir_in: int) -> np.ndarray:
+        p = self.p
+        self.emit("dead_end", [s], obstacle=ob)
+        count = st.projections.get(ob, 0) + 1
+        st.projections[ob] = count
+        st.line_x += st.outward * self.strip.width / 8.0
+        self.emit("boundary_projection", [s], obstacle=ob, count=count, offset=round(abs(st.line_x - st.base_x), 9))
+        if count > p.projection_limit:
+            self.emit("stuck", [s], reason=f"more than {p.projection_limit} projections at obstacle {ob}")
+            self.done = True
+        st.mode, st.obstacle = "out", ob
+        return contour_step(self.world, ob, pos, -dir_in, p.v_max * p.dt)
+
+    # ----------------------------------------------------------------- safety
+    def make_safe(self, moves: np.ndarray) -> np.ndarray:
+        """Cancel moves that would touch an obstacle or another robot (COL by construction)."""
+        p = self.p
+        moves = moves.copy()
+        lengths = np.hypot(moves[:, 0], moves[:, 1])
+        cap = p.v_max * p.dt * (1 - 1e-12)
+        over = lengths > cap
+        moves[over] *= (cap / lengths[over])[:, None]
+        hit, _ = self.world.blocked_segments(self.pos, self.pos + moves, buffer=p.robot_radius * (1 + 1e-6) + 1e-6)
+        moves[hit] = 0.0
+        gap = p.robot_diameter * (1 + 1e-6) + 1e-6
+        rank = np.minimum(np.arange(p.N), p.N - 1 - np.arange(p.N))
+        for _ in range(2 * p.N):
+            bad_i, bad_j = np.nonzero(np.triu(self.closest_approach(moves) < gap, 1))
+            if len(bad_i) == 0:
+                break
+            # Resolve one pair at a time: stop the robot whose waiting frees the
+            # other (the one nearer the middle of the chain first); else both.
+            i, j = int(bad_i[0]), int(bad_j[0])
+            order = sorted((i, j), key=lambda r: (-rank[r], -r))
+            for r in order:
+                trial = moves.copy()
+                trial[r] = 0.0
+                if self.pair_gap(trial, i, j) >= gap:
+                    moves[r] = 0.0
+                    break
+            else:
+                moves[[i, j]] = 0.0
+        return moves
+
+    def closest_approach(self, moves: np.ndarray) -> np.ndarray:
+        """Smallest distance of every pair of robots during one linear step."""
+        a = self.pos
+        rel0 = a[:, None, :] - a[None, :, :]
+        drel = moves[:, None, :] - moves[None, :, :]
+        denom = (drel**2).sum(-1)
+        tau = np.clip(-(rel0 * drel).sum(-1) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+        closest = rel0 + tau[..., None] * drel
+        dmin = np.hypot(closest[..., 0], closest[..., 1])
+        np.fill_diagonal(dmin, np.inf)
+        return dmin
+
+    def pair_gap(self, moves: np.ndarray, i: int, j: int) -> float:
+        rel0 = self.pos[i] - self.pos[j]
+        drel = moves[i] - moves[j]
+        denom = float(drel @ drel)
+        tau = 0.0 if denom == 0 else float(np.clip(-(rel0 @ drel) / denom, 0.0, 1.0))
+        return float(np.hypot(*(rel0 + tau * drel)))
+
+    # ---------------------------------------------------------- strip ends
+    def is_strip_done(self) -> bool:
+        n = self.p.N
+        if any(k.active for k in self.know) or (self.wall >= 0).any():
+            return False
+        if any(self.pos[s, 1] < self.cap[s] - 1e-6 or st.line_x != st.base_x for s, st in self.leaders.items()):
+            return False
+        ref = self.pos[0] - self.offsets[0]
+        return bool(np.abs(self.pos - (ref + self.offsets)).max() <= STRIP_END_TOL) and n > 0
+
+    def end_strip(self) -> None:
+        self.emit("strip_end", range(self.p.N), strip=self.k)
+        if self.k + 1 >= len(self.strips):
+            self.emit("finish", range(self.p.N), strip=self.k)
+            self.done = True
+            return
+        nxt = self.strips[self.k + 1]
+        form = preferred_formation(self.p, nxt.width)
+        robots = slot_to_robot(self.p.N, nxt.heading)
+        world_targets = np.empty((self.p.N, 2))
+        world_targets[robots] = to_world(np.asarray(form.offsets), nxt, self.y_min, self.y_max)
+        own = world_targets[self.slot_robot]
+        self.targets = to_local(own, self.strip, self.y_min, self.y_max)
+        self.phase = "transition"
+        self.emit("transition_start", range(self.p.N), strip=self.k + 1)
+
+    def transition_step(self) -> None:
+        """§2.6: move the group to the start of the next strip, reversed."""
+        p = self.p
+        delta = self.targets - self.pos
+        far = np.hypot(delta[:, 0], delta[:, 1])
+        blocked, which = self.world.blocked_segments(self.pos, self.targets, buffer=p.robot_radius + 0.02)
+        if not blocked.any():
+            duration = max(far.max() / p.v_max, p.dt)
+            self.advance(delta, duration)
+        else:
+            moves = step_towards(self.pos, self.targets, p.v_max * p.dt)
+            for s in np.nonzero(blocked)[0]:
+                contour = self.world.contour(int(which[s]))
+                sp = contour.locate(self.pos[s])
+                ccw = contour.tangent_at(sp, CCW)
+                direction = CCW if float(np.dot(ccw, delta[s])) >= 0 else CW
+                moves[s] = contour_step(self.world, int(which[s]), self.pos[s], direction, p.v_max * p.dt)
+            self.advance(self.make_safe(moves), p.dt)
+        if np.abs(self.targets - self.pos).max() <= 1e-9:
+            world_pos = np.empty_like(self.pos)
+            world_pos[self.slot_robot] = to_world(self.pos, self.strip, self.y_min, self.y_max)
+            self.enter_strip(self.k + 1, world_pos)
+            self.emit("transition_end", range(p.N), strip=self.k, heading=self.strip.heading)

@@ -1,0 +1,151 @@
+"""Who follows whom: splits, subgroups and leaders, derived from shared facts.
+
+Each robot keeps its own :class:`Knowledge`: the splits it has heard of and
+which of them have rejoined. Messages merge knowledge (a union of facts, so
+the order in which news arrives does not matter). The subgroup structure is a
+pure function of the knowledge, so two robots that know the same facts agree
+on every role. Indices here are *slots* (0 = the local-left leader).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+MIN_SUBGROUP = 3  # §2.3: two leaders plus at least one robot in the middle
+
+
+@dataclass(frozen=True, slots=True, order=True)
+class Split:
+    """A split of the subgroup ``[a, b]`` between slots ``low`` and ``low + 1``.
+
+    ``made_leader`` is the end slot that became a leader for this nested split
+    (§2.3), following the edge of ``lead_obstacle``; ``None`` for a split of a
+    group whose both ends were already leaders.
+    """
+
+    ident: int
+    low: int
+    a: int
+    b: int
+    obstacle: int
+    depth: int
+    made_leader: int | None = None
+    lead_obstacle: int = -1
+    parent: int = -1
+
+
+@dataclass(frozen=True, slots=True)
+class Knowledge:
+    """What one robot knows of the group's splits (a set of facts)."""
+
+    splits: frozenset[Split] = frozenset()
+    rejoined: frozenset[int] = frozenset()
+    passed: frozenset[int] = frozenset()  # obstacles whose split has rejoined
+
+    def merge(self, other: Knowledge) -> Knowledge:
+        if other is self or other == self:
+            return self
+        return Knowledge(self.splits | other.splits, self.rejoined | other.rejoined, self.passed | other.passed)
+
+    @property
+    def active(self) -> tuple[Split, ...]:
+        return tuple(sorted(s for s in self.splits if s.ident not in self.rejoined))
+
+
+@dataclass(frozen=True, slots=True)
+class Interval:
+    """A subgroup: slots ``a..b``, which ends lead, and whom the others follow.
+
+    ``anchor`` is ``"both"`` (formation mode: interior robots use both
+    neighbours), ``"left"`` (each robot follows slot i-1, as S1 in (3)) or
+    ``"right"`` (follows slot i+1, as S2).
+    """
+
+    a: int
+    b: int
+    left_leader: bool
+    right_leader: bool
+    split_left: int  # ident of the split at the left end, or -1
+    split_right: int
+    obstacle: int  # the obstacle this subgroup is passing, or -1
+
+    @property
+    def anchor(self) -> str:
+        if self.left_leader and self.right_leader:
+            return "both"
+        if self.right_leader:
+            return "right"
+        return "left"
+
+    @property
+    def size(self) -> int:
+        return self.b - self.a + 1
+
+    @property
+    def far_end(self) -> int:
+        """The end that does not lead (the middle robot of §2.4), or -1."""
+        anchor = self.anchor
+        return self.b if anchor == "left" else self.a if anchor == "right" else -1
+
+
+@dataclass(frozen=True, slots=True)
+class Structure:
+    """The partition of slots into subgroups that a given knowledge implies."""
+
+    intervals: tuple[Interval, ...]
+    interval_of: tuple[int, ...]  # slot -> index into intervals
+    made_leaders: tuple[tuple[int, int], ...]  # (slot, obstacle to follow)
+
+    def interval(self, slot: int) -> Interval:
+        return self.intervals[self.interval_of[slot]]
+
+    @property
+    def is_joined(self) -> bool:
+        return len(self.intervals) == 1
+
+
+def split_pair(a: int, b: int) -> tuple[int, int] | None:
+    """The split pair of subgroup ``[a, b]`` (§2.2 remark: floor/ceil of N*/2).
+
+    ``None`` when a half would have fewer than three robots (§2.3).
+    """
+    n = b - a + 1
+    low = a + n // 2 - 1
+    if low - a + 1 < MIN_SUBGROUP or b - low < MIN_SUBGROUP:
+        return None
+    return low, low + 1
+
+
+@lru_cache(maxsize=4096)
+def derive_structure(n: int, active: tuple[Split, ...]) -> Structure:
+    """Subgroups, anchors and made leaders implied by the active splits."""
+    by_id = {s.ident: s for s in active}
+    made = {s.made_leader: s.lead_obstacle for s in active if s.made_leader is not None and s.parent in by_id}
+    cuts = sorted(active, key=lambda s: s.low)
+    intervals: list[Interval] = []
+    interval_of = [0] * n
+    start = 0
+    left_split = -1
+    bounds = [*cuts, None]
+    for cut in bounds:
+        end = n - 1 if cut is None else cut.low
+        right_split = -1 if cut is None else cut.ident
+        left_leader = start == 0 or start in made
+        right_leader = end == n - 1 or end in made
+        obstacle = _interval_obstacle(by_id, left_split, right_split)
+        intervals.append(Interval(start, end, left_leader, right_leader, left_split, right_split, obstacle))
+        for s in range(start, end + 1):
+            interval_of[s] = len(intervals) - 1
+        if cut is not None:
+            start = cut.low + 1
+            left_split = cut.ident
+    return Structure(tuple(intervals), tuple(interval_of), tuple(sorted(made.items())))
+
+
+def _interval_obstacle(by_id: dict[int, Split], left: int, right: int) -> int:
+    """The obstacle a subgroup is passing: that of its deepest adjacent split."""
+    cands = [by_id[i] for i in (left, right) if i in by_id]
+    if not cands:
+        return -1
+    return max(cands, key=lambda s: s.depth).obstacle

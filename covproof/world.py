@@ -1,0 +1,159 @@
+"""What robots can sense, in one strip's local frame, computed for all robots at once.
+
+The engine turns the layout into the current strip's frame (x across from the
+local-left edge, y forward) and asks this module vectorised questions:
+distances to obstacles, line of sight between robots, the contour a
+wall-following robot moves along, and when a formation in steady motion will
+first come within sensing range of an obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import LinearRing, Polygon
+
+#: Segments of a quarter circle in buffered contours; vertices lie on the true
+#: offset curve, so polygon edges sit at most R (1 - cos(pi/32)) inside it.
+QUAD_SEGS = 8
+
+
+@dataclass(frozen=True, slots=True)
+class Contour:
+    """The path a wall-following robot keeps: an obstacle offset by ``offset``.
+
+    ``ring`` is counter-clockwise; arc length grows counter-clockwise.
+    """
+
+    ring: LinearRing
+    length: float
+    offset: float
+
+    def locate(self, point: np.ndarray) -> float:
+        return float(shapely.line_locate_point(self.ring, shapely.points(point)))
+
+    def point_at(self, s: float) -> np.ndarray:
+        return np.asarray(shapely.get_coordinates(shapely.line_interpolate_point(self.ring, s % self.length))[0])
+
+    def tangent_at(self, s: float, direction: int, ds: float = 0.05) -> np.ndarray:
+        """Unit tangent at arc length ``s`` for travel ``direction`` (+1 CCW, -1 CW)."""
+        a = self.point_at(s)
+        b = self.point_at(s + direction * ds)
+        t = b - a
+        n = math.hypot(t[0], t[1])
+        return t / n if n > 0 else np.array([0.0, 1.0])
+
+
+class World:
+    """Obstacles of one strip in its local frame, with spatial indexes.
+
+    Parameters
+    ----------
+    obstacles
+        Convex polygons in the local frame.
+    robot_radius, clearance
+        A wall-following robot keeps its centre at ``robot_radius + clearance``
+        from the obstacle.
+    """
+
+    def __init__(self, obstacles: list[Polygon], robot_radius: float, clearance: float):
+        self.obstacles = np.array(obstacles, dtype=object)
+        self.n = len(obstacles)
+        self.robot_radius = robot_radius
+        self.offset = robot_radius + clearance
+        self.tree = shapely.STRtree(self.obstacles) if self.n else None
+        for geom in self.obstacles:
+            shapely.prepare(geom)
+        self.max_y = np.array([g.bounds[3] for g in obstacles]) if self.n else np.empty(0)
+        self.centroids = shapely.get_coordinates(shapely.centroid(self.obstacles)) if self.n else np.empty((0, 2))
+        self._contours: dict[int, Contour] = {}
+
+    # -- distances -----------------------------------------------------------------
+    def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance from each point to its nearest obstacle and that obstacle's index.
+
+        Points farther than every obstacle by more than 1e9 get ``inf`` and -1.
+        """
+        pts = shapely.points(np.asarray(points, dtype=float))
+        dist = np.full(len(pts), np.inf)
+        idx = np.full(len(pts), -1, dtype=np.int64)
+        if self.tree is None:
+            return dist, idx
+        (p_idx, o_idx), d = self.tree.query_nearest(pts, return_distance=True, all_matches=False)
+        dist[p_idx] = d
+        idx[p_idx] = o_idx
+        return dist, idx
+
+    def nearest_points(self, points: np.ndarray, obstacle_idx: np.ndarray) -> np.ndarray:
+        """The point of obstacle ``obstacle_idx[i]`` nearest to ``points[i]``."""
+        pts = shapely.points(np.asarray(points, dtype=float))
+        near = shapely.shortest_line(self.obstacles[obstacle_idx], pts)
+        coords = shapely.get_coordinates(near).reshape(-1, 2, 2)
+        return coords[:, 0, :]
+
+    def blocked_segments(self, a: np.ndarray, b: np.ndarray, buffer: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Which segments a[i]-b[i] come within ``buffer`` of an obstacle.
+
+        Returns a boolean mask and, for blocked segments, one obstacle index
+        (the first found; -1 where free). ``buffer = 0`` is line of sight.
+        """
+        m = len(a)
+        mask = np.zeros(m, dtype=bool)
+        which = np.full(m, -1, dtype=np.int64)
+        if self.tree is None or m == 0:
+            return mask, which
+        segs = shapely.linestrings(np.stack([a, b], axis=1))
+        if buffer > 0.0:
+            seg_i, ob_i = self.tree.query(segs, predicate="dwithin", distance=buffer)
+        else:
+            seg_i, ob_i = self.tree.query(segs, predicate="intersects")
+        mask[seg_i] = True
+        which[seg_i[::-1]] = ob_i[::-1]  # keep the first hit per segment
+        return mask, which
+
+    def points_within(self, points: np.ndarray, distance: float) -> tuple[np.ndarray, np.ndarray]:
+        """Which points lie within ``distance`` of an obstacle, and of which one."""
+        dist, idx = self.nearest(points)
+        hit = dist < distance
+        return hit, np.where(hit, idx, -1)
+
+    # -- wall following ------------------------------------------------------------
+    def contour(self, index: int) -> Contour:
+        """The offset contour of obstacle ``index`` (cached)."""
+        c = self._contours.get(index)
+        if c is None:
+            poly = shapely.buffer(self.obstacles[index], self.offset, quad_segs=QUAD_SEGS)
+            ring = shapely.geometry.polygon.orient(poly, 1.0).exterior
+            c = Contour(ring=LinearRing(ring.coords), length=float(ring.length), offset=self.offset)
+            self._contours[index] = c
+        return c
+
+    # -- event jumping -------------------------------------------------------------
+    def first_approach(self, points: np.ndarray, travel: float, distance: float) -> float:
+        """Smallest forward travel (+y) after which some point comes within ``distance``.
+
+        Conservative: obstacles are inflated by ``distance`` plus a margin that
+        covers the inscribed buffer polygon, so the answer is never late.
+        Returns ``inf`` if no point comes that close within ``travel``.
+        """
+        if self.tree is None or travel <= 0.0:
+            return math.inf
+        pts = np.asarray(points, dtype=float)
+        ends = pts + np.array([0.0, travel])
+        margin = 0.02 * distance + 1e-6
+        seg_i, ob_i = self.tree.query(
+            shapely.linestrings(np.stack([pts, ends], axis=1)), predicate="dwithin", distance=distance + margin
+        )
+        if len(seg_i) == 0:
+            return math.inf
+        zones = shapely.buffer(self.obstacles[ob_i], distance + margin, quad_segs=QUAD_SEGS)
+        segs = shapely.linestrings(np.stack([pts[seg_i], ends[seg_i]], axis=1))
+        hits = shapely.intersection(segs, zones)
+        miny = shapely.bounds(hits)[:, 1]
+        ok = ~np.isnan(miny)
+        if not ok.any():
+            return math.inf
+        return float(max(0.0, np.min(miny[ok] - pts[seg_i][ok, 1])))
