@@ -58,6 +58,7 @@ _ATTR_QUOTE = {'"': "&quot;"}
 _NUMBER = (int, float, np.number)
 _SEQUENCE = (list, tuple, np.ndarray)
 SVG_NS = "http://www.w3.org/2000/svg"
+ROOT_CLASS = "covproof-trace"  # scopes the stylesheet
 UNCOVERED_FILL = "#e53935"
 
 #: The picture's style; ``[n]`` is a length of n pixels (see :func:`_stylesheet`).
@@ -296,10 +297,15 @@ def render_trace_svg(
     vx, vy = x0 - cv.m(_MARGIN_PX), -y1 - cv.m(_MARGIN_PX + _TITLE_PX)
     view_box = " ".join(cv.num(v) for v in (vx, vy, cv.m(total_w), cv.m(total_h)))
     title, subtitle = _title_lines(trace)
-    ordered = _order_verdicts(verdicts or ())
+    ordered = order_verdicts(verdicts or ())
     cov = next((v for v in ordered if v.code == "COV"), None)
     head = cv.open(
-        "svg", xmlns=SVG_NS, width=f"{total_w:.0f}", height=f"{total_h:.0f}", viewBox=view_box
+        "svg",
+        xmlns=SVG_NS,
+        class_=ROOT_CLASS,
+        width=f"{total_w:.0f}",
+        height=f"{total_h:.0f}",
+        viewBox=view_box,
     )
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
@@ -339,8 +345,21 @@ def render_trace_svg(
 
 
 def _stylesheet(cv: _Canvas) -> str:
-    """:data:`_CSS` with its ``[pixels]`` turned into metres (user units)."""
-    return re.sub(r"\[([\d.]+)\]", lambda m: f"{cv.num(cv.m(float(m[1])))}px", _CSS)
+    """:data:`_CSS` with ``[pixels]`` turned into metres (user units), scoped to the picture.
+
+    Inline in HTML a ``<style>`` is global: every selector gets the root's
+    class so the page and other pictures keep their own styles.
+    """
+    css = re.sub(r"\[([\d.]+)\]", lambda m: f"{cv.num(cv.m(float(m[1])))}px", _CSS)
+    rules = (line.split("{", 1) for line in css.split("\n") if line)
+    return "\n".join(
+        ",".join(
+            f"svg.{ROOT_CLASS}" if s == "svg" else f".{ROOT_CLASS} {s}" for s in sel.split(",")
+        )
+        + "{"
+        + body
+        for sel, body in rules
+    )
 
 
 # --- layers -------------------------------------------------------------------
@@ -676,7 +695,8 @@ def _nice_length(target: float) -> float:
     return max(m * base for m in (1.0, 2.0, 5.0) if m * base <= target * (1 + 1e-12))
 
 
-def _order_verdicts(verdicts: Sequence[Verdict]) -> list[Verdict]:
+def order_verdicts(verdicts: Sequence[Verdict]) -> list[Verdict]:
+    """Verdicts in the stable report order of :data:`~covproof.verdicts.CODES`."""
     rank = {code: k for k, code in enumerate(CODES)}
     return sorted(verdicts, key=lambda v: rank.get(v.code, len(CODES)))
 
@@ -686,6 +706,7 @@ __all__ = [
     "SNAPSHOT_TIERS",
     "Snapshot",
     "interpolate_positions",
+    "order_verdicts",
     "render_trace_svg",
     "robot_colours",
     "select_snapshots",

@@ -377,3 +377,12 @@ def test_single_sample_trace() -> None:
     paths = find(root, "polyline", "path")
     assert len(paths) == 10 and all(len(points_of(el)) == 2 for el in paths)
     assert len(find(root, "g", "snapshot")) == 1  # start and end coincide
+
+
+def test_stylesheet_scoped_to_the_picture(figure4_trace: Trace) -> None:
+    root = parse(render_trace_svg(figure4_trace))
+    assert root.get("class") == "covproof-trace"
+    rules = [r for r in root.find(f"{NS}style").text.split("\n") if r]
+    selectors = [s for rule in rules for s in rule.split("{")[0].split(",")]
+    assert len(selectors) > 20
+    assert all(s.startswith((".covproof-trace ", "svg.covproof-trace")) for s in selectors)
