@@ -216,10 +216,12 @@ def select_snapshots(trace: Trace, mode: str = "events", max_count: int = 12) ->
     ts = np.array([c[1] for c in cands])
     formations = interpolate_positions(trace, ts)
     centres = formations.mean(axis=1)
-    # Closer than a formation's depth plus a sensor radius, two snapshots would be unreadable.
+    # Snapshots closer than a formation's depth plus a sensor diameter overlap; a split and
+    # its rejoin may come closer (a small obstacle) and still be worth both pictures.
     depth = float(np.median(np.ptp(formations[:, :, 1], axis=1)))
     field_h = trace.layout.bounds[3] - trace.layout.bounds[1]
-    sep = min(trace.params.s_t + depth, field_h / 4.0)
+    s_t = trace.params.s_t
+    sep = np.where(ranks == 0, s_t + depth, 2.0 * s_t + depth).clip(max=field_h / 4.0)
     alive = np.ones(len(cands), dtype=bool)
     chosen: list[int] = []
     for rank in np.unique(ranks):

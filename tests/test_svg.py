@@ -386,3 +386,20 @@ def test_stylesheet_scoped_to_the_picture(figure4_trace: Trace) -> None:
     selectors = [s for rule in rules for s in rule.split("{")[0].split(",")]
     assert len(selectors) > 20
     assert all(s.startswith((".covproof-trace ", "svg.covproof-trace")) for s in selectors)
+
+
+def test_split_and_rejoin_kept_closer_than_other_snapshots(figure4_trace: Trace) -> None:
+    tr0, s_t = figure4_trace, figure4_trace.params.s_t
+    depth = float(np.ptp(tr0.positions[0, :, 1]))
+    # At 0.5 m/s: the split pair's snapshots closer than depth + 2 s_t (but more than
+    # depth + s_t) are both kept; another event as close to the rejoin is dropped.
+    t_rejoin = 20.0 + (s_t + depth + 0.5) / 0.5
+    t_restored = t_rejoin + (2 * s_t + depth - 0.5) / 0.5
+    events = (
+        Event(20.0, "split", (4, 5)),
+        Event((20.0 + t_rejoin) / 2, "wall_follow_on", (5,)),
+        Event(t_rejoin, "rejoin", (4, 5)),
+        Event(t_restored, "formation_restored", (0, 9)),
+    )
+    tr = Trace(tr0.params, tr0.layout, tr0.times, tr0.positions, events, tr0.strips)
+    assert [s.t for s in select_snapshots(tr)] == [0.0, 20.0, t_rejoin, 60.0]
