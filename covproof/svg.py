@@ -201,7 +201,7 @@ def select_snapshots(trace: Trace, mode: str = "events", max_count: int = 12) ->
         return [Snapshot(float(t), f"t = {t:.1f} s") for t in np.linspace(t0, t1, max_count)]
     cands: list[tuple[int, float, str]] = []
     for e in trace.events:
-        if e.kind in _RANK:
+        if e.kind in _RANK and math.isfinite(e.t):
             who = (
                 "|".join(str(r + 1) for r in e.robots[:3]) if len(e.robots) < trace.n_robots else ""
             )

@@ -197,6 +197,9 @@ def test_nearby_events_give_one_snapshot(figure4_trace: Trace) -> None:
     ts = [s.t for s in select_snapshots(tr)]
     assert ts.count(20.0) + ts.count(20.5) == 1
     assert {0.0, 60.0} <= set(ts)  # start and end added when the trace has no such events
+    odd = (Event(float("nan"), "split", (4, 5)),)
+    tr = Trace(tr.params, tr.layout, tr.times, tr.positions, odd, tr.strips)
+    assert [s.t for s in select_snapshots(tr)] == [0.0, 60.0]  # a NaN time is skipped
 
 
 def cov_violated(uncovered: list) -> Verdict:
