@@ -53,6 +53,38 @@ def evaluate_layout(params: Params, layout: Layout) -> tuple[Verdict, ...]:
     return tuple(check_all(simulate(params, layout)))
 
 
+def check_preconditions(params: Params) -> Verdict | None:
+    """The PRM verdict of ``params`` alone (no simulation), or ``None`` if PRM is unavailable.
+
+    PRM reads only the parameters and the layout's obstacle diameters, so it is
+    checked on an empty layout of one strip.
+    """
+    try:
+        from covproof.properties import PROPERTY_CHECKERS
+    except ImportError:
+        return None
+    checker = PROPERTY_CHECKERS.get("PRM")
+    if checker is None:
+        return None
+    from covproof.layout import make_layout
+
+    layout = make_layout((0.0, 0.0, params.width, 10.0), [], name="preconditions")
+    return checker(_empty_trace(params, layout))
+
+
+def _empty_trace(params: Params, layout: Layout) -> Any:
+    """A one-sample trace of robots at rest: enough for parameter-only checks."""
+    import numpy as np
+
+    from covproof.trace import Event, Trace
+
+    positions = np.zeros((1, params.N, 2))
+    positions[0, :, 0] = np.linspace(0.0, params.width, params.N)
+    return Trace(
+        params, layout, np.zeros(1), positions, (Event(0.0, "start", tuple(range(params.N))),)
+    )
+
+
 def default_layout_options() -> Any:
     """The layout options ``covproof check`` searches with (one or two strips, up to 4 obstacles)."""
     from covproof.generators import LayoutOptions

@@ -1,16 +1,20 @@
 """Valid obstacle layouts by construction: no rejection, no ``assume``.
 
-Obstacles are placed one after the other in what is still free. A grid of
-candidate centres covers the field; each cell knows its *clearance* (distance
-to the allowed region's edge and, less the gap, to every obstacle placed so
-far). A new obstacle picks a cell whose clearance is at least the smallest
-radius, takes a radius within that clearance and the diameter bound, and
-draws a convex shape inside that disc (:mod:`covproof.generators.shapes`), so
-it is inside the field and at least ``min_gap`` from every other obstacle.
+Obstacles are placed one after the other in what is still free. Each one
+names a *target* point (offsets from the middle of the allowed region) and a
+radius; its centre is the target itself when the target has *clearance*
+(distance to the allowed region's edge and, less the gap, to every obstacle
+placed so far) for that radius, else the nearest cell of a grid of candidate
+centres that has (or the roomiest cell, if none has). The
+radius is cut to that clearance and to the diameter bound, and a convex shape
+is drawn inside the disc (:mod:`covproof.generators.shapes`), so the obstacle
+is inside the field and at least ``min_gap`` from every other one.
 
-Shrinking: obstacles are a ``st.lists`` (the shrinker deletes them), sizes
-shrink towards ``min_radius``, shapes towards a triangle, placement towards
-the plain "free" mode and the first free cell.
+Shrinking: each of ``max_obstacles`` slots has a presence flag that shrinks
+to False, so the shrinker removes obstacles one by one; removing one only
+frees room, so the others keep their centres and sizes; shapes
+shrink towards a triangle, sizes towards ``min_radius``, placement towards
+the plain "free" mode and the middle of the region.
 """
 
 from __future__ import annotations
@@ -35,26 +39,30 @@ _STEPS = 1000
 
 @dataclass(frozen=True, slots=True)
 class ObstacleSpec:
-    """Where and how big one obstacle is, relative to what is still free.
+    """What one obstacle looks like and where it goes, as bounded integers.
 
     Attributes
     ----------
-    mode
-        ``free``: any free cell; ``straddle``: a free cell on an interior
-        strip boundary; ``cluster``: a free cell near the previous obstacle
-        (within ``s_r`` of it, so a split subgroup meets both).
-    pick
-        Which candidate cell, as a fraction ``pick / 1000`` of the list.
-    size
-        Radius between ``min_radius`` and the cell's clearance, ``size / 1000``.
     shape
         The shape drawn inside the disc.
+    size
+        Radius ``min_radius + size / 1000 * (max_diameter / 2 - min_radius)``,
+        cut to the clearance at the centre.
+    mode
+        ``free``: the target point; ``straddle``: the target moved onto the
+        nearest interior strip boundary; ``cluster``: a point near the previous
+        obstacle (in the direction ``px``, at most ``s_r`` beyond its disc), so
+        a split subgroup meets both.
+    px, py
+        The target, as offsets ``/ 1000`` from the middle of the allowed
+        region (``-500`` to ``500``: edge to edge).
     """
 
-    mode: str
-    pick: int
-    size: int
     shape: ShapeSpec
+    size: int
+    mode: str
+    px: int
+    py: int
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,13 +112,16 @@ def paper_max_diameter(params: Params) -> float:
 
 
 def obstacle_specs(kinds: tuple[str, ...] = KINDS) -> st.SearchStrategy[ObstacleSpec]:
-    """Strategy for :class:`ObstacleSpec`; shrinks to a small triangle in the first free cell."""
+    """Strategy for :class:`ObstacleSpec`; shrinks to a small triangle in the middle of the region."""
+    # Shape first, then size, then placement: the shrinker minimises earlier
+    # choices first, so fewer vertices win over a smaller radius.
     return st.builds(
         ObstacleSpec,
-        mode=st.sampled_from(MODES),
-        pick=st.integers(0, _STEPS - 1),
-        size=st.integers(0, _STEPS),
         shape=shape_specs(kinds),
+        size=st.integers(0, _STEPS),
+        mode=st.sampled_from(MODES),
+        px=st.integers(-_STEPS // 2, _STEPS // 2),
+        py=st.integers(-_STEPS // 2, _STEPS // 2),
     )
 
 
@@ -125,6 +136,62 @@ def fields(
     return st.tuples(st.integers(*strips), st.integers(*length)).map(
         lambda kl: (0.0, 0.0, kl[0] * width, float(kl[1]))
     )
+
+
+class _Room:
+    """Clearance of candidate centres in the allowed region, given the obstacles placed."""
+
+    def __init__(self, region: tuple[float, float, float, float], gap: float, cell: float) -> None:
+        self.region = region
+        self.gap = gap
+        self.cell = cell
+        self.placed: list[Polygon] = []
+        self._grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def clearance(self, x: float, y: float) -> float:
+        ax0, ay0, ax1, ay1 = self.region
+        c = min(x - ax0, ax1 - x, y - ay0, ay1 - y)
+        if self.placed and c > 0.0:
+            c = min(
+                c, float(np.min(shapely.distance(shapely.points(x, y), self.placed))) - self.gap
+            )
+        return c
+
+    def grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(centres, points, clearance)`` of every cell, built when first needed."""
+        if self._grid is None:
+            ax0, ay0, ax1, ay1 = self.region
+            xs = np.arange(ax0 + self.cell / 2.0, ax1, self.cell)
+            ys = np.arange(ay0 + self.cell / 2.0, ay1, self.cell)
+            gx, gy = np.meshgrid(xs, ys)
+            centres = np.column_stack([gx.ravel(), gy.ravel()])
+            clearance = np.minimum.reduce(
+                [centres[:, 0] - ax0, ax1 - centres[:, 0], centres[:, 1] - ay0, ay1 - centres[:, 1]]
+            )
+            points = shapely.points(centres)
+            for ob in self.placed:
+                clearance = np.minimum(clearance, shapely.distance(points, ob) - self.gap)
+            self._grid = (centres, points, clearance)
+        return self._grid
+
+    def add(self, obstacle: Polygon) -> None:
+        self.placed.append(obstacle)
+        if self._grid is not None:
+            centres, points, clearance = self._grid
+            clearance = np.minimum(clearance, shapely.distance(points, obstacle) - self.gap)
+            self._grid = (centres, points, clearance)
+
+    def best_cell(self, x: float, y: float, want: float) -> tuple[float, float, float]:
+        """The cell nearest to ``(x, y)`` with clearance ``want``, else the roomiest cell.
+
+        Returns ``(cx, cy, clearance)``.
+        """
+        centres, _points, clearance = self.grid()
+        roomy = np.flatnonzero(clearance >= want)
+        if roomy.size == 0:
+            roomy = np.flatnonzero(clearance >= clearance.max())
+        k = roomy[np.argmin(np.hypot(centres[roomy, 0] - x, centres[roomy, 1] - y))]
+        return float(centres[k, 0]), float(centres[k, 1]), float(clearance[k])
 
 
 def place_obstacles(
@@ -153,65 +220,53 @@ def place_obstacles(
     """
     x0, y0, x1, y1 = field
     max_d = paper_max_diameter(params) if options.max_diameter is None else options.max_diameter
-    r_cap = max_d / 2.0
+    r_min, r_cap = options.min_radius, max_d / 2.0
     end = params.d + params.robot_diameter if options.end_margin is None else options.end_margin
-    gap = options.min_gap
-    ax0, ax1, ay0, ay1 = x0 + gap, x1 - gap, y0 + end, y1 - end
-    if (
-        r_cap < options.min_radius
-        or ax1 - ax0 < 2 * options.min_radius
-        or ay1 - ay0 < 2 * options.min_radius
-    ):
+    region = (x0 + options.min_gap, y0 + end, x1 - options.min_gap, y1 - end)
+    if r_cap < r_min or region[2] - region[0] < 2 * r_min or region[3] - region[1] < 2 * r_min:
         return make_layout(field, [], name=name)
-    xs = np.arange(ax0 + options.cell / 2.0, ax1, options.cell)
-    ys = np.arange(ay0 + options.cell / 2.0, ay1, options.cell)
-    gx, gy = np.meshgrid(xs, ys)
-    centres = np.column_stack([gx.ravel(), gy.ravel()])
-    clearance = np.minimum.reduce(
-        [centres[:, 0] - ax0, ax1 - centres[:, 0], centres[:, 1] - ay0, ay1 - centres[:, 1]]
-    )
-    points = shapely.points(centres)
     boundaries = x0 + params.width * np.arange(1, int(np.ceil((x1 - x0) / params.width - 1e-9)))
-    placed: list[Polygon] = []
+    room = _Room(region, options.min_gap, options.cell)
     for spec in specs:
-        free = clearance >= options.min_radius
-        if not free.any():
-            break
-        candidates = _candidates(
-            spec.mode, free, centres, points, placed, boundaries, options.cell, gap, params.s_r
-        )
-        k = int(candidates[spec.pick * len(candidates) // _STEPS])
-        r_max = min(float(clearance[k]), r_cap)
-        radius = options.min_radius + (r_max - options.min_radius) * spec.size / _STEPS
-        obstacle = make_shape(spec.shape, (float(centres[k, 0]), float(centres[k, 1])), radius)
-        placed.append(obstacle)
-        # Every centre's room shrinks to its distance to the new obstacle, less the gap.
-        clearance = np.minimum(clearance, shapely.distance(points, obstacle) - gap)
-    return make_layout(field, placed, name=name)
+        tx, ty = _target(spec, region, room.placed, boundaries, options.min_gap + r_min, params.s_r)
+        want = r_min + (r_cap - r_min) * spec.size / _STEPS
+        clear = room.clearance(tx, ty)
+        if clear < want:
+            # Not enough room at the target: the nearest cell with room for the
+            # whole size, so deleting other obstacles never makes this one smaller.
+            cx, cy, room_there = room.best_cell(tx, ty, want)
+            if room_there > clear:
+                tx, ty, clear = cx, cy, room_there
+        if clear < r_min:
+            break  # the region is full
+        room.add(make_shape(spec.shape, (tx, ty), min(want, clear)))
+    return make_layout(field, room.placed, name=name)
 
 
-def _candidates(
-    mode: str,
-    free: np.ndarray,
-    centres: np.ndarray,
-    points: np.ndarray,
+def _target(
+    spec: ObstacleSpec,
+    region: tuple[float, float, float, float],
     placed: list[Polygon],
     boundaries: np.ndarray,
-    cell: float,
-    gap: float,
+    offset: float,
     s_r: float,
-) -> np.ndarray:
-    """Indices of free cells for ``mode``; all free cells when the mode has none."""
-    mask = free
-    if mode == "straddle" and boundaries.size:
-        near = np.min(np.abs(centres[:, 0, None] - boundaries[None, :]), axis=1) <= cell / 2.0
-        mask = free & near
-    elif mode == "cluster" and placed:
-        dist = shapely.distance(points, placed[-1])
-        mask = free & (dist <= s_r + gap)
-    if not mask.any():
-        mask = free
-    return np.flatnonzero(mask)
+) -> tuple[float, float]:
+    """The point ``spec`` aims at, before looking for room."""
+    ax0, ay0, ax1, ay1 = region
+    # px, py in [-500, 500] shrink to 0: the middle of the region, free for a first obstacle.
+    fx, fy = 0.5 + spec.px / _STEPS, 0.5 + spec.py / _STEPS
+    x, y = ax0 + fx * (ax1 - ax0), ay0 + fy * (ay1 - ay0)
+    if spec.mode == "straddle" and boundaries.size:
+        x = float(boundaries[np.argmin(np.abs(boundaries - x))])
+    elif spec.mode == "cluster" and placed:
+        prev = placed[-1]
+        c = prev.centroid
+        reach = float(np.max(np.hypot(*(np.asarray(prev.exterior.coords) - (c.x, c.y)).T)))
+        angle = 2.0 * np.pi * fx
+        dist = reach + offset + fy * s_r
+        x, y = c.x + dist * float(np.cos(angle)), c.y + dist * float(np.sin(angle))
+    # Keep the target where a smallest obstacle could fit.
+    return min(max(x, ax0 + offset), ax1 - offset), min(max(y, ay0 + offset), ay1 - offset)
 
 
 def layouts(
@@ -230,7 +285,7 @@ def layouts(
     field
         ``(x0, y0, x1, y1)``; ``None`` draws whole strips (see :func:`fields`).
     max_obstacles
-        Upper bound on the number of obstacles (the shrinker removes them).
+        Upper bound on the number of obstacles (the shrinker removes them one by one).
     max_diameter
         Obstacle diameter bound, m; ``None``: the paper's ``(N/2 - 3) d``.
     **options
@@ -256,7 +311,12 @@ def layouts_from_options(params: Params, options: LayoutOptions) -> st.SearchStr
         if options.field is not None
         else fields(params, options.strips, options.length)
     )
-    specs_st = st.lists(obstacle_specs(options.kinds), max_size=options.max_obstacles)
-    return st.tuples(field_st, specs_st).map(
-        lambda fs: place_obstacles(params, fs[0], fs[1], options)
+    # One slot per possible obstacle, each with a presence flag that shrinks to
+    # False: the shrinker drops an obstacle by changing one choice. (With
+    # st.lists it would have to delete a whole element's span of ~17 choices,
+    # which hypothesis' shrinker rarely manages.)
+    slot = st.tuples(st.booleans(), obstacle_specs(options.kinds))
+    slots_st = st.tuples(*[slot] * options.max_obstacles)
+    return st.tuples(field_st, slots_st).map(
+        lambda fs: place_obstacles(params, fs[0], [spec for on, spec in fs[1] if on], options)
     )

@@ -10,6 +10,7 @@ vertices, no jitter, no rotation and the first (simplest) kind.
 from __future__ import annotations
 
 import math
+import random
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,8 +42,10 @@ class ShapeSpec:
     rotation
         Orientation, degrees (0-359).
     jitter
-        ``regular``: per-vertex inward pull, percent of the radius (0-40);
-        ``hull``: per-gap angular weights less one (0-40; all 0 is regular).
+        0: none; else the seed of per-vertex values in 0-40 (``regular``:
+        inward pull, percent of the radius; ``hull``: angular gap weights
+        less one). One choice instead of one per vertex keeps shapes cheap
+        to draw and shrink.
     aspect
         Thinness, 0-100: ``rectangle`` from a square (0) to width/length 0.05
         (100); ``wedge`` apex angle from 30 to 3 degrees; ``sliver`` height
@@ -52,7 +55,7 @@ class ShapeSpec:
     kind: str
     sides: int = 3
     rotation: int = 0
-    jitter: tuple[int, ...] = ()
+    jitter: int = 0
     aspect: int = 0
 
 
@@ -75,7 +78,10 @@ def make_shape(spec: ShapeSpec, center: tuple[float, float], radius: float) -> P
     theta0 = math.radians(spec.rotation)
     thin = min(max(spec.aspect, 0), 100) / 100.0
     n = min(max(spec.sides, 3), 10)
-    jitter = np.array((tuple(spec.jitter) + (0,) * n)[:n], dtype=float).clip(0, 40)
+    jitter = np.zeros(n)
+    if spec.jitter:
+        rng = random.Random(spec.jitter)  # seeded: the same spec, the same shape
+        jitter = np.array([rng.randint(0, 40) for _ in range(n)], dtype=float)
     if spec.kind == "regular":
         radii = radius * (1.0 - jitter / 100.0)
         angles = theta0 + 2.0 * math.pi * np.arange(n) / n
@@ -127,7 +133,7 @@ def shape_specs(kinds: tuple[str, ...] = KINDS) -> st.SearchStrategy[ShapeSpec]:
         kind=st.sampled_from(kinds),
         sides=st.integers(3, 10),
         rotation=st.integers(0, 359),
-        jitter=st.lists(st.integers(0, 40), max_size=10).map(tuple),
+        jitter=st.integers(0, 1000),
         aspect=st.integers(0, 100),
     )
 

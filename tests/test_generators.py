@@ -1,0 +1,207 @@
+"""covproof.generators: layouts valid by construction, meaningful shrinking."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import shapely
+from covproof.generators import (
+    FIGURE_SCENARIOS,
+    KINDS,
+    LayoutOptions,
+    ShapeSpec,
+    convex_obstacles,
+    layouts,
+    make_shape,
+    paper_max_diameter,
+    parameter_sets,
+    place_obstacles,
+    scenario_layouts,
+    shape_specs,
+)
+from hypothesis import HealthCheck, Phase, find, given, settings
+from hypothesis import strategies as st
+
+from covproof.layout import Layout, validate_layout
+from covproof.params import Params
+
+P = Params()
+FAST = settings(
+    max_examples=60,
+    deadline=None,
+    database=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+# No explain phase: it re-runs the strategy thousands of times to annotate a report we do not print.
+FIND = settings(
+    max_examples=400,
+    database=None,
+    deadline=None,
+    derandomize=True,
+    phases=(Phase.generate, Phase.shrink),
+)
+
+
+def diameter(polygon: shapely.Polygon) -> float:
+    xy = np.asarray(polygon.exterior.coords)
+    return float(np.max(np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)))
+
+
+def assert_valid(layout: Layout, params: Params, options: LayoutOptions) -> None:
+    # validate_layout raises on any rule of the model's world (convex, inside, disjoint).
+    validate_layout(layout.field, list(layout.obstacles))
+    bound = paper_max_diameter(params) if options.max_diameter is None else options.max_diameter
+    x0, y0, x1, y1 = layout.bounds
+    end = params.d + params.robot_diameter if options.end_margin is None else options.end_margin
+    for i, ob in enumerate(layout.obstacles):
+        assert diameter(ob) <= bound + 1e-9
+        bx0, by0, bx1, by1 = ob.bounds
+        assert bx0 >= x0 + options.min_gap - 1e-9 and bx1 <= x1 - options.min_gap + 1e-9
+        assert by0 >= y0 + end - 1e-9 and by1 <= y1 - end + 1e-9
+        assert math.isclose(ob.convex_hull.area, ob.area, rel_tol=1e-9)
+        for other in layout.obstacles[i + 1 :]:
+            assert ob.distance(other) >= options.min_gap - 1e-9
+
+
+@FAST
+@given(layouts(P, max_obstacles=6))
+def test_default_layouts_are_valid(layout: Layout) -> None:
+    assert_valid(layout, P, LayoutOptions(max_obstacles=6))
+    assert len(layout.obstacles) <= 6
+    width = layout.bounds[2] - layout.bounds[0]
+    assert round(width / P.width) in (1, 2) and math.isclose(
+        width / P.width, round(width / P.width)
+    )
+
+
+@FAST
+@given(st.data())
+def test_custom_field_and_bounds_are_respected(data: st.DataObject) -> None:
+    field = (5.0, -3.0, 25.0, 27.0)
+    opts = LayoutOptions(
+        field=field, max_obstacles=5, max_diameter=2.0, min_gap=0.5, end_margin=1.0
+    )
+    layout = data.draw(
+        layouts(P, field=field, max_obstacles=5, max_diameter=2.0, min_gap=0.5, end_margin=1.0)
+    )
+    assert layout.bounds == field
+    assert_valid(layout, P, opts)
+
+
+@FAST
+@given(shape_specs(), st.floats(0.05, 5.0))
+def test_every_shape_is_convex_and_inside_its_disc(spec: ShapeSpec, radius: float) -> None:
+    poly = make_shape(spec, (3.0, -2.0), radius)
+    assert poly.is_valid and poly.area > 0
+    assert math.isclose(poly.convex_hull.area, poly.area, rel_tol=1e-9)
+    xy = np.asarray(poly.exterior.coords)
+    assert np.all(np.hypot(xy[:, 0] - 3.0, xy[:, 1] + 2.0) <= radius * (1 + 1e-12))
+
+
+def test_every_kind_is_drawn() -> None:
+    for kind in KINDS:
+        found = find(shape_specs(), lambda s, k=kind: s.kind == k, settings=FIND)
+        assert found.kind == kind
+
+
+def test_minimal_layout_with_an_obstacle_is_one_small_triangle() -> None:
+    layout = find(layouts(P), lambda lay: len(lay.obstacles) >= 1, settings=FIND)
+    assert len(layout.obstacles) == 1
+    ob = layout.obstacles[0]
+    assert len(ob.exterior.coords) - 1 == 3  # fewest vertices
+    assert diameter(ob) <= 2 * 0.25 + 1e-9  # the smallest radius
+    assert layout.bounds == (0.0, 0.0, P.width, 30.0)  # one strip, shortest field
+
+
+def test_shrinking_removes_obstacles_down_to_what_is_needed() -> None:
+    layout = find(layouts(P), lambda lay: len(lay.obstacles) >= 2, settings=FIND)
+    assert len(layout.obstacles) == 2
+    assert all(len(ob.exterior.coords) == 4 for ob in layout.obstacles)
+
+
+def test_shrinking_a_large_obstacle_keeps_one_simple_shape() -> None:
+    layout = find(
+        layouts(P), lambda lay: any(ob.area > 10.0 for ob in lay.obstacles), settings=FIND
+    )
+    assert len(layout.obstacles) == 1
+    assert len(layout.obstacles[0].exterior.coords) - 1 <= 4
+    assert 10.0 < layout.obstacles[0].area < 25.0  # just big enough, not the largest possible
+
+
+def test_some_layouts_straddle_a_strip_boundary() -> None:
+    def straddles(lay: Layout) -> bool:
+        return any(ob.bounds[0] < P.width < ob.bounds[2] for ob in lay.obstacles)
+
+    layout = find(layouts(P, strips=(2, 2)), straddles, settings=FIND)
+    assert straddles(layout)
+
+
+def test_some_layouts_cluster_a_second_obstacle_near_the_first() -> None:
+    def clustered(lay: Layout) -> bool:
+        obs = lay.obstacles
+        return len(obs) >= 2 and obs[0].distance(obs[1]) <= P.s_r and diameter(obs[0]) > 3.0
+
+    layout = find(layouts(P), clustered, settings=FIND)
+    assert clustered(layout)
+
+
+def test_no_room_gives_an_empty_layout_instead_of_an_error() -> None:
+    tiny = place_obstacles(P, (0.0, 0.0, 1.0, 8.0), [], LayoutOptions())
+    assert tiny.obstacles == ()
+    small_n = Params(N=6)  # (N/2 - 3) d = 0: the paper allows no obstacle at all
+    layout = find(layouts(small_n), lambda lay: True, settings=FIND)
+    assert paper_max_diameter(small_n) == 0.0 and layout.obstacles == ()
+
+
+@FAST
+@given(convex_obstacles(center=(1.0, 1.0), max_radius=2.0, min_radius=0.5))
+def test_convex_obstacles_stay_in_their_disc(poly: shapely.Polygon) -> None:
+    xy = np.asarray(poly.exterior.coords)
+    assert np.all(np.hypot(xy[:, 0] - 1.0, xy[:, 1] - 1.0) <= 2.0 + 1e-12)
+    assert math.isclose(poly.convex_hull.area, poly.area, rel_tol=1e-9)
+
+
+def test_convex_obstacles_shrink_to_the_smallest_triangle() -> None:
+    poly = find(convex_obstacles(max_radius=2.0, min_radius=0.5), lambda p: True, settings=FIND)
+    assert len(poly.exterior.coords) - 1 == 3 and math.isclose(
+        diameter(poly), 0.5 * math.sqrt(3), rel_tol=1e-9
+    )
+
+
+@FAST
+@given(parameter_sets(P))
+def test_parameter_sets_are_valid_and_near(q: Params) -> None:
+    assert q.N in (8, 10, 12)
+    for key in ("d", "s_t", "s_r", "v", "robot_diameter"):
+        assert abs(getattr(q, key) / getattr(P, key) - 1.0) <= 0.1 + 1e-12
+
+
+def test_parameter_sets_shrink_to_the_centre_and_find_the_naive_width() -> None:
+    assert find(parameter_sets(P), lambda q: True, settings=FIND) == P
+    naive = find(parameter_sets(P), lambda q: q.width > 1.5 * P.width, settings=FIND)
+    assert naive.width == pytest.approx((naive.N - 1) * naive.d)
+    assert naive.with_(strip_width=None) == P  # nothing else changed
+
+
+def test_scenarios_cover_the_papers_figures() -> None:
+    assert find(scenario_layouts(P), lambda lay: True, settings=FIND).name == "figure7"
+    names = {
+        find(scenario_layouts(P), lambda lay, n=n: lay.name == n, settings=FIND).name
+        for n in FIGURE_SCENARIOS
+    }
+    assert names == set(FIGURE_SCENARIOS)
+    with pytest.raises(ValueError, match="unknown scenario"):
+        scenario_layouts(P, names=("figure99",))
+
+
+def test_import_covproof_does_not_import_hypothesis() -> None:
+    code = "import sys, covproof, covproof.campaign, covproof.testing; print('hypothesis' in sys.modules)"
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip() == "False"
