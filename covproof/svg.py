@@ -38,10 +38,12 @@ SNAPSHOT_MODES: tuple[str, ...] = ("events", "uniform", "none")
 
 VERDICT_COLOURS = {"holds": "#2e7d32", "violated": "#c62828", "undecided": "#e69500"}
 
-#: Event kinds worth a formation snapshot, most telling tier first.
+#: Event kinds worth a formation snapshot, most telling tier first: how a stuck run ended,
+#: then splits and rejoins, ...
 SNAPSHOT_TIERS: tuple[tuple[str, ...], ...] = (
+    ("time_limit", "stuck"),
     ("split", "rejoin"),
-    ("dead_end", "boundary_projection", "stuck", "time_limit"),
+    ("dead_end", "boundary_projection"),
     ("start", "finish", "transition_end"),
     ("formation_restored", "wall_follow_on", "made_leader", "split_refused"),
     ("strip_end", "wall_follow_off", "stretch", "boundary_restored"),
@@ -179,9 +181,9 @@ def select_snapshots(trace: Trace, mode: str = "events", max_count: int = 12) ->
     """The moments to draw as formations, at most ``max_count``, in time order.
 
     ``"events"`` takes the most telling events first (:data:`SNAPSHOT_TIERS`:
-    splits and rejoins, then dead ends and projections, then start, strip
-    transitions and the end, ...), spread over the run, and skips any whose
-    formation would sit on one already chosen. ``"uniform"`` spaces them
+    a time limit or stuck group, splits and rejoins, dead ends and projections,
+    start, strip transitions and the end, ...), spread over the run, and skips
+    any whose formation would sit on one already chosen. ``"uniform"`` spaces them
     evenly in time; ``"none"`` draws no formation.
 
     Raises
@@ -221,7 +223,8 @@ def select_snapshots(trace: Trace, mode: str = "events", max_count: int = 12) ->
     depth = float(np.median(np.ptp(formations[:, :, 1], axis=1)))
     field_h = trace.layout.bounds[3] - trace.layout.bounds[1]
     s_t = trace.params.s_t
-    sep = np.where(ranks == 0, s_t + depth, 2.0 * s_t + depth).clip(max=field_h / 4.0)
+    pair = ranks == _RANK["split"]
+    sep = np.where(pair, s_t + depth, 2.0 * s_t + depth).clip(max=field_h / 4.0)
     alive = np.ones(len(cands), dtype=bool)
     chosen: list[int] = []
     for rank in np.unique(ranks):

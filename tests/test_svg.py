@@ -406,3 +406,15 @@ def test_split_and_rejoin_kept_closer_than_other_snapshots(figure4_trace: Trace)
     )
     tr = Trace(tr0.params, tr0.layout, tr0.times, tr0.positions, events, tr0.strips)
     assert [s.t for s in select_snapshots(tr)] == [0.0, 20.0, t_rejoin, 60.0]
+
+
+def test_a_stuck_run_shows_where_it_ended(figure4_trace: Trace) -> None:
+    tr0 = figure4_trace
+    stop = int(np.searchsorted(tr0.times, 20.0))
+    pos = tr0.positions.copy()
+    pos[stop:] = pos[stop]  # the group stops at the split and never moves again
+    events = (Event(20.0, "split", (4, 5)), Event(60.0, "time_limit", (), {"limit": 60.0}))
+    tr = Trace(tr0.params, tr0.layout, tr0.times, pos, events, tr0.strips)
+    shots = select_snapshots(tr)
+    assert [s.t for s in shots] == [0.0, 60.0]  # the final state wins over the split at its place
+    assert "time limit" in shots[-1].label
