@@ -185,13 +185,16 @@ def leader_speed(params: Params, split: bool, lead: float) -> float:
     """Leader speed along its boundary (§2.2, §3).
 
     Joined groups drive at v. Split: ``preset`` drives at v0; ``regulated``
-    slows down linearly once the leader is more than half of ``lag_bound``
-    ahead (in y) of its subgroup's middle robot, and stops at ``lag_bound``.
+    slows down linearly from v once the leader is more than half of
+    ``lag_bound`` ahead (in y) of its subgroup's middle robot, down to v0 at
+    ``lag_bound``. It never stops: a middle robot may be waiting for its own
+    chain to move on, and a stopped leader would wait for it forever.
     """
+    slow = min(params.v0, params.v)
     if not split:
         return params.v
     if params.v0_mode == "preset":
-        return min(params.v0, params.v)
+        return slow
     bound = params.lag_bound
-    frac = (bound - lead) / (0.5 * bound)
-    return params.v * float(np.clip(frac, 0.0, 1.0))
+    frac = float(np.clip((bound - lead) / (0.5 * bound), 0.0, 1.0))
+    return slow + (params.v - slow) * frac

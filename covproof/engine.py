@@ -436,6 +436,7 @@ class Engine:
         # Dead reckoning: the group advances along y at no more than v, so the
         # neighbour is assumed to have moved on at v since it was last heard of.
         base = self.info_pos[s, nb] + (0.0, self.p.v * (self.t - self.info_t[s, nb]))
+        base[1] = min(base[1], self.length)
         shift = np.asarray(tg.desired[k]) - (self.pos[nb] + self.vel[nb] * self.p.dt)
         return base + shift
 
@@ -452,10 +453,10 @@ class Engine:
         iv = structure.interval(s)
         if self.wall[s] < 0 and reason and ob >= 0:
             self.wall[s] = ob
-            self.wall_dir[s] = side
+            self.wall_dir[s] = side if p.wall_side == "paper" else self.side_of_leader(iv, ob, side)
             self.sticky[s] = p.middle_wall_follow == "until-meet" and s == iv.far_end
             self.emit("wall_follow_on", [s], obstacle=ob, reason=reason)
-        elif self.wall[s] >= 0 and not reason and self.may_stop_wall_follow(s, iv, seen):
+        elif self.wall[s] >= 0 and self.may_stop_wall_follow(s, iv, seen) and not reason:
             self.emit("wall_follow_off", [s], obstacle=int(self.wall[s]))
             self.wall[s] = -1
             self.sticky[s] = False
@@ -469,12 +470,25 @@ class Engine:
             rear = (cx, cy, int(self.wall_dir[s]))
         return limit_step(self.pos[s], move, math.inf, anchor, p.s_r - 0.1, rear)
 
+    def side_of_leader(self, iv, ob: int, side: int) -> int:
+        """The paper's side, reversed round an obstacle on the subgroup leader's line."""
+        anchor = {"left": 0, "right": self.p.N - 1}.get(iv.anchor)
+        if anchor is None or anchor not in self.leaders or iv.a not in (0,) and iv.b != self.p.N - 1:
+            return side
+        line = self.leaders[anchor].line_x
+        minx, _, maxx, _ = self.world.obstacles[ob].bounds
+        if minx < line < maxx:
+            return -side
+        return side
+
     def may_stop_wall_follow(self, s: int, iv, seen: np.ndarray) -> bool:
         """'basic': as soon as the conditions clear; 'until-meet': also see the partner (§2.4)."""
         if not self.sticky[s] or iv.anchor == "both":
             return True
         partner = iv.b + 1 if s == iv.b else iv.a - 1
         if 0 <= partner < self.p.N and seen[s, partner]:
+            # Met (§2.4): from now on the ordinary conditions of §2.2 apply.
+            self.sticky[s] = False
             return True
         ob = int(self.wall[s])
         return self.pos[s, 1] > self.world.max_y[ob] + self.p.robot_diameter
@@ -588,33 +602,40 @@ class Engine:
 
     # ----------------------------------------------------------------- safety
     def make_safe(self, moves: np.ndarray) -> np.ndarray:
-        """Cancel moves that would touch an obstacle or another robot (COL by construction)."""
+        """Bend or cancel moves that would touch an obstacle or another robot.
+
+        COL holds by construction: a robot about to close in on another loses
+        the approaching component of its move (it slides past; motion square
+        to the line between two robots only increases their distance), and a
+        move that would touch an obstacle is cancelled.
+        """
         p = self.p
         moves = moves.copy()
         lengths = np.hypot(moves[:, 0], moves[:, 1])
         cap = p.v_max * p.dt * (1 - 1e-12)
         over = lengths > cap
         moves[over] *= (cap / lengths[over])[:, None]
-        hit, _ = self.world.blocked_segments(self.pos, self.pos + moves, buffer=p.robot_radius * (1 + 1e-6) + 1e-6)
-        moves[hit] = 0.0
         gap = p.robot_diameter * (1 + 1e-6) + 1e-6
-        rank = np.minimum(np.arange(p.N), p.N - 1 - np.arange(p.N))
-        for _ in range(2 * p.N):
+        clear = p.robot_radius * (1 + 1e-6) + 1e-6
+        for _ in range(8):
+            hit, _ = self.world.blocked_segments(self.pos, self.pos + moves, buffer=clear)
+            moves[hit] = 0.0
+            bad_i, bad_j = np.nonzero(np.triu(self.closest_approach(moves) < gap, 1))
+            if len(bad_i) == 0:
+                return moves
+            for i, j in zip(bad_i.tolist(), bad_j.tolist(), strict=True):
+                n = self.pos[j] - self.pos[i]
+                n /= max(float(np.hypot(*n)), 1e-12)
+                moves[i] -= max(0.0, float(moves[i] @ n)) * n
+                moves[j] += max(0.0, float(-(moves[j] @ n))) * n
+        # Still in conflict after bending: the robots involved wait a period.
+        hit, _ = self.world.blocked_segments(self.pos, self.pos + moves, buffer=clear)
+        moves[hit] = 0.0
+        for _ in range(p.N):
             bad_i, bad_j = np.nonzero(np.triu(self.closest_approach(moves) < gap, 1))
             if len(bad_i) == 0:
                 break
-            # Resolve one pair at a time: stop the robot whose waiting frees the
-            # other (the one nearer the middle of the chain first); else both.
-            i, j = int(bad_i[0]), int(bad_j[0])
-            order = sorted((i, j), key=lambda r: (-rank[r], -r))
-            for r in order:
-                trial = moves.copy()
-                trial[r] = 0.0
-                if self.pair_gap(trial, i, j) >= gap:
-                    moves[r] = 0.0
-                    break
-            else:
-                moves[[i, j]] = 0.0
+            moves[np.concatenate([bad_i, bad_j])] = 0.0
         return moves
 
     def closest_approach(self, moves: np.ndarray) -> np.ndarray:

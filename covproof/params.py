@@ -21,6 +21,7 @@ ZIGZAG_VARIANTS = ("keep-angle", "keep-d")
 V0_MODES = ("regulated", "preset")
 MIDDLE_WALL_FOLLOW = ("until-meet", "basic")
 COMMUNICATION = ("relay", "neighbour")
+WALL_SIDES = ("leader", "paper")
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,6 +86,15 @@ SPECS: tuple[Spec, ...] = (
         positive=False,
         choices=COMMUNICATION,
     ),
+    Spec(
+        "wall_side",
+        str,
+        "which way a follower goes round an obstacle: 'paper' keeps it on the right in S1 and on "
+        "the left in S2 (§2.2); 'leader' does the same except round an obstacle on its own "
+        "leader's boundary, which it passes on the inside as the leader does (§2.5)",
+        positive=False,
+        choices=WALL_SIDES,
+    ),
     Spec("dt", float, "control period of every robot during manoeuvres, s"),
     Spec("wall_clearance", float, "gap kept between a wall-following robot's disc and the obstacle, m"),
     Spec("stretch_rate", float, "largest rate at which the formation angle changes, rad/s (§2.4)"),
@@ -116,6 +126,7 @@ class Params:
     lag_bound: float = 2.0
     middle_wall_follow: str = "until-meet"
     communication: str = "relay"
+    wall_side: str = "leader"
     dt: float = 0.1
     wall_clearance: float = 0.15
     stretch_rate: float = 0.5
