@@ -85,29 +85,39 @@ def bound_rows_to_json(rows: Iterable[BoundRow], params: Params | None = None) -
 _STYLE = {"holds": "green", "violated": "bold red", "boundary": "yellow", "info": "cyan"}
 
 
+#: Width used when stdout is not a terminal (pipes, files): wide enough for the formulas.
+PIPE_WIDTH = 160
+
+
 def print_bounds(rows: Iterable[BoundRow], console: Console | None = None) -> None:
-    """Print the table with rich, then each row's note."""
+    """Print the table with rich, then each row's section, title and note.
+
+    Parameters
+    ----------
+    rows
+        From :func:`bounds_table`.
+    console
+        Where to print; default stdout (at :data:`PIPE_WIDTH` columns when it
+        is not a terminal, so piped tables keep their formulas on one line).
+    """
     from rich.console import Console
     from rich.table import Table
 
-    console = console or Console()
+    if console is None:
+        console = Console()
+        if not console.is_terminal:
+            console = Console(width=PIPE_WIDTH)
     items = list(rows)
-    table = Table(title="Bounds of the paper, for this parameter set", show_lines=False)
-    for name, kw in (
-        ("bound", {"overflow": "fold"}),
-        ("§", {}),
-        ("formula", {"overflow": "fold"}),
-        ("value", {"justify": "right"}),
-        ("paper", {"justify": "right"}),
-        ("margin", {"justify": "right"}),
-        ("verdict", {}),
-    ):
-        table.add_column(name, **kw)
+    table = Table(title="Bounds of the paper, for this parameter set")
+    table.add_column("bound", no_wrap=True)
+    table.add_column("formula", overflow="fold", ratio=1)
+    for name in ("value", "paper", "margin"):
+        table.add_column(name, justify="right", no_wrap=True)
+    table.add_column("verdict", no_wrap=True)
     for row in items:
         unit = "" if row.unit in ("robots", "levels", "projections") else row.unit
         table.add_row(
             row.key,
-            row.section,
             row.formula,
             fmt(row.value, unit),
             fmt(row.paper_value, unit),
@@ -116,7 +126,9 @@ def print_bounds(rows: Iterable[BoundRow], console: Console | None = None) -> No
         )
     console.print(table)
     for row in items:
-        console.print(f"[bold]{row.key}[/]: {row.title}. {row.note}", highlight=False)
+        console.print(
+            f"[bold]{row.key}[/] ({row.section}): {row.title}. {row.note}", highlight=False
+        )
 
 
 __all__ = [
