@@ -1,0 +1,265 @@
+"""``covproof simulate``: run the model on a layout, write its trace and picture.
+
+Every input and output path is checked before the simulation starts, and
+outputs are rendered in memory and written atomically at the end, so a bad
+input or a failure never leaves a half-written file behind.
+
+Exit status: without ``--verify`` 0 when the run ended with ``finish``, 1 when
+it ended ``stuck`` or at the ``time_limit``; with ``--verify`` the verdicts
+decide (:func:`covproof.cli.verify.exit_status`); 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from covproof.errors import InputError
+from covproof.io import write_text_atomic
+from covproof.layout import Layout, load_layout
+from covproof.params import Params, load_params
+from covproof.trace import Trace, save_trace
+
+#: Event kinds that end a run (the engine's last event is one of them).
+END_KINDS: tuple[str, ...] = ("finish", "time_limit", "stuck")
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    """What ``covproof simulate`` prints about one run."""
+
+    strips: int
+    simulated_seconds: float
+    samples: int
+    splits: int
+    rejoins: int
+    end: str
+    wall_seconds: float
+
+    @property
+    def is_finished(self) -> bool:
+        """Whether the run ended normally (the last strip was done)."""
+        return self.end == "finish"
+
+
+def summarise_run(trace: Trace, wall_seconds: float) -> RunSummary:
+    """Count what a run did: strips, time, samples, splits, rejoins, how it ended."""
+    ends = [e.kind for e in trace.events if e.kind in END_KINDS]
+    times = trace.times
+    return RunSummary(
+        strips=len(trace.strips),
+        simulated_seconds=float(times[-1] - times[0]) if len(times) else 0.0,
+        samples=len(times),
+        splits=len(trace.events_of("split")),
+        rejoins=len(trace.events_of("rejoin")),
+        end=ends[-1] if ends else "none",
+        wall_seconds=wall_seconds,
+    )
+
+
+def print_summary(summary: RunSummary, title: str, console: Console) -> None:
+    """A small table: strips, simulated time, samples, splits, rejoins, end, wall time."""
+    console.print(f"[bold]{title}[/bold]")
+    table = Table(show_header=False)
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    end_style = "green" if summary.is_finished else "red"
+    rows = [
+        ("strips", str(summary.strips)),
+        ("simulated time", f"{summary.simulated_seconds:.1f} s"),
+        ("samples", str(summary.samples)),
+        ("splits", str(summary.splits)),
+        ("rejoins", str(summary.rejoins)),
+        ("end event", f"[{end_style}]{summary.end}[/{end_style}]"),
+        ("wall time", f"{summary.wall_seconds:.2f} s"),
+    ]
+    for name, value in rows:
+        table.add_row(name, value)
+    console.print(table)
+
+
+def check_output_path(path: Path, option: str, inputs: Sequence[Path] = ()) -> None:
+    """Refuse an output path that cannot be written whole, before any work is done.
+
+    Raises
+    ------
+    InputError
+        If the folder does not exist, the path is a folder, the folder is not
+        writable, or the path is one of the input files.
+    """
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(
+            str(path), f"the folder for {option} does not exist", fix=f"create {parent}/ first"
+        )
+    if path.is_dir():
+        raise InputError(str(path), f"{option} names a folder, not a file", fix="give a file name")
+    if not os.access(parent, os.W_OK):
+        raise InputError(
+            str(path), f"the folder for {option} is not writable", fix="choose another folder"
+        )
+    for source in inputs:
+        if source.exists() and path.exists() and path.samefile(source):
+            raise InputError(
+                str(path),
+                f"{option} would overwrite an input file",
+                fix="choose another output name",
+            )
+
+
+def resolve_layout(layout_file: Path | None, scenario: str | None, params: Params) -> Layout:
+    """The layout from a file, a named scenario, or the embedded default."""
+    from covproof.scenarios import SCENARIOS, default_layout
+
+    if layout_file is not None and scenario is not None:
+        raise InputError(
+            "--scenario",
+            f"both a layout file ({layout_file}) and --scenario {scenario} given",
+            fix="give one of them",
+        )
+    if scenario is not None:
+        if scenario not in SCENARIOS:
+            raise InputError(
+                "--scenario",
+                f"unknown scenario {scenario!r}",
+                fix=f"choose one of: {', '.join(SCENARIOS)}",
+            )
+        return SCENARIOS[scenario](params)
+    if layout_file is not None:
+        return load_layout(layout_file)
+    return default_layout(params)
+
+
+def import_optional(module: str, names: Sequence[str], option: str) -> tuple[Any, ...]:
+    """Import ``names`` from ``module`` or raise an InputError naming ``option``."""
+    try:
+        mod = importlib.import_module(module)
+        return tuple(getattr(mod, name) for name in names)
+    except (ImportError, AttributeError) as exc:
+        raise InputError(
+            option,
+            f"needs {module}.{', '.join(names)}, which is not available ({exc})",
+            fix=f"run without {option}, or update covproof",
+        ) from None
+
+
+def call_print_verdicts(
+    print_verdicts: Callable[..., Any], verdicts: Sequence[Any], console: Console
+) -> None:
+    """Call ``print_verdicts`` with our console if it takes one."""
+    try:
+        takes_console = "console" in inspect.signature(print_verdicts).parameters
+    except (TypeError, ValueError):
+        takes_console = False
+    if takes_console:
+        print_verdicts(verdicts, console=console)
+    else:
+        print_verdicts(verdicts)
+
+
+@click.command("simulate")
+@click.argument(
+    "layout_file", required=False, metavar="[LAYOUT.geojson]", type=click.Path(path_type=Path)
+)
+@click.option(
+    "--params",
+    "params_file",
+    type=click.Path(path_type=Path),
+    metavar="P.toml",
+    help="TOML parameter file (docs/parameters.md) [default: the paper's reference setting].",
+)
+@click.option(
+    "--trace",
+    "trace_out",
+    type=click.Path(path_type=Path),
+    metavar="OUT.json",
+    help="Write the trace (covproof.trace/1).",
+)
+@click.option(
+    "--svg",
+    "svg_out",
+    type=click.Path(path_type=Path),
+    metavar="OUT.svg",
+    help="Draw the run as SVG.",
+)
+@click.option(
+    "--verify",
+    is_flag=True,
+    help="Check every property on the trace; the verdicts set the exit status.",
+)
+@click.option(
+    "--scenario",
+    metavar="NAME",
+    help="Simulate a named layout from the paper's figures instead of a file.",
+)
+def command(
+    layout_file: Path | None,
+    params_file: Path | None,
+    trace_out: Path | None,
+    svg_out: Path | None,
+    verify: bool,
+    scenario: str | None,
+) -> None:
+    """Simulate the exploration of a layout and report how the run ended.
+
+    LAYOUT.geojson is a GeoJSON FeatureCollection (one "field" rectangle and
+    convex "obstacle" polygons); without it, --scenario NAME or the embedded
+    default 60 m x 100 m layout. Exit status: 0 the run finished (with
+    --verify: every property holds), 1 it ended stuck or at the time limit
+    (with --verify: a property is violated or undecided), 2 bad input.
+    """
+    # Everything that can fail on input fails here, before the simulation.
+    params = load_params(params_file)
+    layout = resolve_layout(layout_file, scenario, params)
+    inputs = [p for p in (layout_file, params_file) if p is not None]
+    outputs = [(p, opt) for p, opt in ((trace_out, "--trace"), (svg_out, "--svg")) if p is not None]
+    for path, option in outputs:
+        check_output_path(path, option, inputs)
+    if trace_out is not None and svg_out is not None and trace_out.resolve() == svg_out.resolve():
+        raise InputError(
+            str(svg_out), "--trace and --svg name the same file", fix="give two different names"
+        )
+    render_svg = None
+    if svg_out is not None:
+        (render_svg,) = import_optional("covproof.svg", ("render_trace_svg",), "--svg")
+    if verify:
+        (check_all,) = import_optional("covproof.properties", ("check_all",), "--verify")
+        print_verdicts, exit_status = import_optional(
+            "covproof.cli.verify", ("print_verdicts", "exit_status"), "--verify"
+        )
+
+    from covproof.engine import simulate
+
+    console = Console()
+    start = time.perf_counter()
+    trace = simulate(params, layout)
+    summary = summarise_run(trace, time.perf_counter() - start)
+    name = layout.name or (layout_file.name if layout_file else "layout")
+    print_summary(summary, f"covproof simulate: {name}, N = {params.N}", console)
+
+    verdicts = None
+    if verify:
+        verdicts = list(check_all(trace))
+        call_print_verdicts(print_verdicts, verdicts, console)
+    # Render before writing anything, so a failing renderer leaves no trace file either.
+    svg_text = render_svg(trace, verdicts) if render_svg is not None else None
+    if trace_out is not None:
+        save_trace(trace, trace_out)
+        console.print(f"wrote {trace_out}")
+    if svg_out is not None and svg_text is not None:
+        write_text_atomic(svg_out, svg_text)
+        console.print(f"wrote {svg_out}")
+
+    status = int(exit_status(verdicts)) if verify else (0 if summary.is_finished else 1)
+    sys.exit(status)  # a bare click Exit would be swallowed by the non-standalone main
