@@ -300,7 +300,9 @@ class LocalExecutor:
 class DaskExecutor:
     """Batches on an existing Dask distributed cluster at ``address``."""
 
-    def __init__(self, address: str, connect_timeout: float = CONNECT_TIMEOUT) -> None:
+    def __init__(self, address: str, connect_timeout: float | None = None) -> None:
+        if connect_timeout is None:
+            connect_timeout = CONNECT_TIMEOUT
         try:
             from distributed import Client
         except ImportError:

@@ -6,7 +6,8 @@ that failure in an in-memory example database, and running the test again
 with only the *reuse* and *shrink* phases shrinks it (fewer obstacles, fewer
 vertices, smaller and simpler shapes: see :mod:`covproof.generators`).
 
-The shrinker may spend at most ``budget`` evaluations. Outcomes are memoised
+Hypothesis' shrinker is followed by a pass that drops whole obstacles
+(:func:`drop_obstacles`). Both together may spend at most ``budget`` evaluations. Outcomes are memoised
 by layout, and once the budget is spent every *new* candidate counts as
 passing. That keeps the result sound: the layout reported is one that was
 evaluated and failed, never an assumption. The random choices of the shrinker
@@ -57,6 +58,33 @@ def first_code(result: ExampleResult, codes: tuple[str, ...]) -> str:
     return failing[0]
 
 
+def drop_obstacles(
+    layout: Layout,
+    message: str,
+    check: Callable[[Layout], bool],
+    last_failure: Callable[[], tuple[Layout, str]],
+) -> tuple[Layout, str]:
+    """Greedily remove whole obstacles, geometry unchanged, while the layout still fails.
+
+    Hypothesis removes an obstacle by dropping its spec, and the others may
+    then be placed differently (an obstacle that was pushed aside by it moves
+    back to its target); removing the polygon itself keeps the rest exactly
+    where they are, so it finds the deletions the spec shrinker cannot. A
+    subset of a valid layout's obstacles is a valid layout.
+    """
+    changed = True
+    while changed and len(layout.obstacles) > 1:
+        changed = False
+        for i in range(len(layout.obstacles)):
+            rest = layout.obstacles[:i] + layout.obstacles[i + 1 :]
+            candidate = Layout(field=layout.field, obstacles=rest, name=layout.name)
+            if check(candidate):
+                layout, message = last_failure()
+                changed = True
+                break
+    return layout, message
+
+
 def shrink_failure(
     spec: SearchSpec,
     failing: ExampleResult,
@@ -95,11 +123,14 @@ def shrink_failure(
     memo: dict[tuple[tuple[float, ...], ...], tuple[bool, str]] = {}
     spent = [0]
     last: list[tuple[Layout, str]] = []
+    # Kept back for the final pass that drops whole obstacles (see drop_obstacles).
+    reserve = min(len(original.obstacles), budget // 2)
+    limit = [budget - reserve]
 
     def check(layout: Layout) -> bool:
         key = layout_key(layout)
         if key not in memo:
-            if spent[0] >= budget:
+            if spent[0] >= limit[0]:
                 return False  # not evaluated: never reported as failing
             spent[0] += 1
             memo[key] = fails_with(spec, code, layout)
@@ -148,6 +179,8 @@ def shrink_failure(
     except Exception as exc:  # e.g. FlakyFailure: keep what was seen to fail
         outcome = f"shrinking stopped ({type(exc).__name__}); kept the last failing layout"
     layout, msg = last[-1]
+    limit[0] = budget
+    layout, msg = drop_obstacles(layout, msg, check, lambda: last[-1])
     if spent[0] >= budget:
         outcome += f" (budget of {budget} evaluations spent)"
     return Counterexample(failing.index, code, original, layout, msg or message, spent[0], outcome)

@@ -4,8 +4,8 @@ Obstacles are placed one after the other in what is still free. Each one
 names a *target* point (offsets from the middle of the allowed region) and a
 radius; its centre is the target itself when the target has *clearance*
 (distance to the allowed region's edge and, less the gap, to every obstacle
-placed so far) for that radius, else the nearest cell of a grid of candidate
-centres that has (or the roomiest cell, if none has). The
+placed so far) for the smallest radius, else the nearest cell of a grid of
+candidate centres that has. The
 radius is cut to that clearance and to the diameter bound, and a convex shape
 is drawn inside the disc (:mod:`covproof.generators.shapes`), so the obstacle
 is inside the field and at least ``min_gap`` from every other one.
@@ -231,14 +231,13 @@ def place_obstacles(
         tx, ty = _target(spec, region, room.placed, boundaries, options.min_gap + r_min, params.s_r)
         want = r_min + (r_cap - r_min) * spec.size / _STEPS
         clear = room.clearance(tx, ty)
-        if clear < want:
-            # Not enough room at the target: the nearest cell with room for the
-            # whole size, so deleting other obstacles never makes this one smaller.
-            cx, cy, room_there = room.best_cell(tx, ty, want)
-            if room_there > clear:
-                tx, ty, clear = cx, cy, room_there
         if clear < r_min:
-            break  # the region is full
+            # No room at the target: the nearest cell with room. Otherwise the
+            # obstacle stays at its target (cut to the room there), so removing
+            # another obstacle never moves it, only lets it grow.
+            tx, ty, clear = room.best_cell(tx, ty, r_min)
+            if clear < r_min:
+                break  # the region is full
         room.add(make_shape(spec.shape, (tx, ty), min(want, clear)))
     return make_layout(field, room.placed, name=name)
 
@@ -313,10 +312,14 @@ def layouts_from_options(params: Params, options: LayoutOptions) -> st.SearchStr
     )
     # One slot per possible obstacle, each with a presence flag that shrinks to
     # False: the shrinker drops an obstacle by changing one choice. (With
-    # st.lists it would have to delete a whole element's span of ~17 choices,
-    # which hypothesis' shrinker rarely manages.)
-    slot = st.tuples(st.booleans(), obstacle_specs(options.kinds))
-    slots_st = st.tuples(*[slot] * options.max_obstacles)
-    return st.tuples(field_st, slots_st).map(
-        lambda fs: place_obstacles(params, fs[0], [spec for on, spec in fs[1] if on], options)
+    # st.lists it would have to delete a whole element's span of ~10 choices,
+    # which hypothesis' shrinker rarely manages.) The flags are drawn first so
+    # the shrinker tries dropping obstacles before anything else.
+    k = options.max_obstacles
+    flags_st = st.tuples(*[st.booleans()] * k)
+    specs_st = st.tuples(*[obstacle_specs(options.kinds)] * k)
+    return st.tuples(flags_st, field_st, specs_st).map(
+        lambda ffs: place_obstacles(
+            params, ffs[1], [spec for on, spec in zip(ffs[0], ffs[2], strict=True) if on], options
+        )
     )

@@ -124,13 +124,17 @@ def test_shrinking_removes_obstacles_down_to_what_is_needed() -> None:
     assert all(len(ob.exterior.coords) == 4 for ob in layout.obstacles)
 
 
-def test_shrinking_a_large_obstacle_keeps_one_simple_shape() -> None:
+def test_shrinking_a_large_obstacle_keeps_one_just_big_enough() -> None:
     layout = find(
         layouts(P), lambda lay: any(ob.area > 10.0 for ob in lay.obstacles), settings=FIND
     )
     assert len(layout.obstacles) == 1
-    assert len(layout.obstacles[0].exterior.coords) - 1 <= 4
-    assert 10.0 < layout.obstacles[0].area < 25.0  # just big enough, not the largest possible
+    ob = layout.obstacles[0]
+    # Fewer vertices and a smaller radius pull against each other here (a
+    # triangle needs a larger radius for the same area): either way the area
+    # ends just above the threshold, far below the largest obstacle allowed.
+    assert 10.0 < ob.area < 11.0 < math.pi * (paper_max_diameter(P) / 2) ** 2
+    assert len(ob.exterior.coords) - 1 <= 10
 
 
 def test_some_layouts_straddle_a_strip_boundary() -> None:
