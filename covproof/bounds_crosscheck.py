@@ -47,7 +47,9 @@ class CrossCheck:
     layout
         Builds the layout for a parameter set (strip-relative layouts scale with W).
     codes
-        Property codes (:data:`covproof.verdicts.CODES`) that decide the case.
+        Property codes (:data:`covproof.verdicts.CODES`) that decide the case
+        (a half that cannot reach its partner may show as a broken link, an
+        unsensed gap or a split pair that never meets: CON, COV or STK).
     tight
         Whether the outside run must produce a violation of one of ``codes``.
     note
@@ -163,7 +165,7 @@ def crosscheck_cases(params: Params | None = None) -> list[CrossCheck]:
             outside,
             "span_wedge",
             span_wedge,
-            ("CON", "COV"),
+            ("CON", "COV", "STK"),
             True,
             f"the half spans {span:.4g} m; the wedge's rear corner, where the halves meet, sits 1.4 m "
             f"from the right boundary, so the entry half's wall-follower must be near W - 1.7 m: "
@@ -181,7 +183,7 @@ def crosscheck_cases(params: Params | None = None) -> list[CrossCheck]:
             p.with_(strip_width=naive),
             "figure5",
             figure5,
-            ("CON", "COV"),
+            ("CON", "COV", "STK"),
             True,
             f"§2.4's naive strip (N - 1) d = {naive:.4g} m: Figure 5 scaled to it needs the entry half "
             f"to spread over about {7.9 / 13.2 * naive:.4g} m, against {span:.4g} m. It also breaks "

@@ -414,14 +414,6 @@ def _obstacle_rows(ctx: RowContext) -> list[BoundRow]:
 
 
 # --- nesting (§2.3) ------------------------------------------------------------------
-def _split_chain(n: int) -> str:
-    parts = [str(n)]
-    while bs.can_split(n):
-        parts.append(f"{n // 2} + {n - n // 2}")
-        n //= 2
-    return " -> ".join(parts)
-
-
 def _nesting_rows(ctx: RowContext) -> list[BoundRow]:
     n = ctx.params.N
     depth = bs.nesting_depth(n)
@@ -449,17 +441,11 @@ def _nesting_rows(ctx: RowContext) -> list[BoundRow]:
             bs.NESTING_DEPTH,
             unit="levels",
             verdict="info",
-            note=f"along every branch: {_split_chain(n)}; a group of {_smallest_unsplittable(n)} "
+            note=f"along every branch: {bs.split_chain(n)}; a group of {bs.smallest_unsplittable(n)} "
             f"cannot split again. The deepest branch (larger halves) reaches "
             f"{bs.deepest_nesting(n)}.",
         ),
     ]
-
-
-def _smallest_unsplittable(n: int) -> int:
-    while bs.can_split(n):
-        n //= 2
-    return n
 
 
 # --- dead ends (§2.5) ----------------------------------------------------------------
@@ -571,8 +557,9 @@ def _time_rows(ctx: RowContext) -> list[BoundRow]:
             unit="m/s",
             note=f"Rekleitis et al. (2004): N - 2 = {p.N - 2} interior robots with footprint w = "
             f"{fmt(p.robot_diameter, 'm')} cover a strip of W = {fmt(p.width, 'm')}: at most "
-            f"v_max w (N - 2)/W = v_max/{ctx.f(speedup, '')}; the paper's "
-            f"v_max/6 includes turns.",
+            f"v_max w (N - 2)/W = v_max/{ctx.f(speedup, '')} (v_max/"
+            f"{ctx.f((bs.W - bs.w) / (bs.w * (bs.N - 2)), '')} if the leaders' own footprint "
+            f"counts); the paper's v_max/6 includes turns.",
         ),
         _row(
             ctx,

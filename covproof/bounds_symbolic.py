@@ -146,6 +146,22 @@ def deepest_nesting(n: int) -> int:
     return depth
 
 
+def smallest_unsplittable(n: int) -> int:
+    """Size of the group that ends the chain of splits along the smaller halves."""
+    while can_split(n):
+        n //= 2
+    return n
+
+
+def split_chain(n: int) -> str:
+    """The splits along the smaller halves, as text: ``"12 -> 6 + 6 -> 3 + 3"``."""
+    parts = [str(n)]
+    while can_split(n):
+        parts.append(f"{n // 2} + {n - n // 2}")
+        n //= 2
+    return " -> ".join(parts)
+
+
 #: floor(N / 2^j) >= 6 for j < depth: depth = floor(log2(N/3)), clamped at 0.
 NESTING_DEPTH = sp.Max(0, sp.floor(sp.log(N / 3) / sp.log(2)))
 #: ceil(N / 2^j) >= 6 for j < depth: depth = ceil(log2(N/5)) for N > 5.
@@ -338,6 +354,8 @@ __all__ = [
     "nesting_depth",
     "obstacle_limit_expr",
     "projections_needed",
+    "smallest_unsplittable",
+    "split_chain",
     "sweep_plan",
     "sweep_time",
     "sweep_values",

@@ -226,6 +226,14 @@ def test_nesting_closed_forms_match_brute_force() -> None:
 def test_nesting_examples() -> None:
     assert [bs.nesting_depth(n) for n in (5, 6, 10, 11, 12, 24)] == [0, 1, 1, 1, 2, 3]
     assert not bs.can_split(5) and bs.can_split(6)
+    assert bs.split_chain(10) == "10 -> 5 + 5"
+    assert bs.split_chain(13) == "13 -> 6 + 7 -> 3 + 3"
+    assert bs.smallest_unsplittable(10) == 5
+
+
+def test_nesting_row_note_names_the_splits(reference: dict) -> None:
+    assert "10 -> 5 + 5" in reference["nesting_depth"].note
+    assert "a group of 5 cannot split" in reference["nesting_depth"].note
 
 
 # --- projections -----------------------------------------------------------------------
