@@ -10,7 +10,6 @@ vertices, no jitter, no rotation and the first (simplest) kind.
 from __future__ import annotations
 
 import math
-import random
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,10 +77,11 @@ def make_shape(spec: ShapeSpec, center: tuple[float, float], radius: float) -> P
     theta0 = math.radians(spec.rotation)
     thin = min(max(spec.aspect, 0), 100) / 100.0
     n = min(max(spec.sides, 3), 10)
-    jitter = np.zeros(n)
-    if spec.jitter:
-        rng = random.Random(spec.jitter)  # seeded: the same spec, the same shape
-        jitter = np.array([rng.randint(0, 40) for _ in range(n)], dtype=float)
+    # Per-vertex values in 0-40 from the jitter seed by a multiplicative hash:
+    # deterministic, and no random module inside a strategy.
+    k = np.arange(1, n + 1, dtype=np.uint64)
+    mixed = (np.uint64(spec.jitter) * np.uint64(2654435761) + k * np.uint64(40503)) % np.uint64(65521)
+    jitter = (mixed % np.uint64(41)).astype(float) if spec.jitter else np.zeros(n)
     if spec.kind == "regular":
         radii = radius * (1.0 - jitter / 100.0)
         angles = theta0 + 2.0 * math.pi * np.arange(n) / n
