@@ -1,0 +1,164 @@
+"""``covproof verify TRACE.json [--json]``: check every property on a trace.
+
+Prints a table of verdicts (rich) or, with ``--json``, the document
+``{"schema": "covproof.verdicts/1", "verdicts": [...]}``. Exit status: 0 when
+every property holds, 1 when any is violated or undecided, 2 for a bad or
+unreadable trace (one line naming the problem).
+
+:func:`print_verdicts`, :func:`verdicts_to_json` and :func:`exit_status` are
+reused by ``covproof simulate --verify`` and ``covproof check``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from covproof.verdicts import CODES, Verdict
+
+SCHEMA = "covproof.verdicts/1"
+
+#: Colours of the verdict column.
+STYLES = {"holds": "green", "violated": "bold red", "undecided": "yellow"}
+
+#: What each code checks, for the table.
+TITLES = {
+    "COV": "sensor coverage of free space",
+    "OVL": "neighbours' target discs overlap",
+    "CON": "chains connected, groups rejoin",
+    "STK": "no stuck subgroup",
+    "COL": "no collision",
+    "FRM": "formation restored",
+    "PRM": "paper's preconditions",
+}
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` with numpy scalars and arrays, tuples and non-finite floats made JSON-safe."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [jsonable(v) for v in value]
+    if hasattr(value, "tolist") and not isinstance(value, str):
+        return jsonable(value.tolist())
+    if isinstance(value, bool) or value is None or isinstance(value, str | int):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    return str(value)
+
+
+def verdicts_to_json(verdicts: Sequence[Verdict]) -> dict[str, Any]:
+    """The verdicts document, schema ``covproof.verdicts/1``.
+
+    Each entry: ``code``, ``verdict``, ``margin``, ``witness``, ``message``
+    (a COV witness carries ``point`` [x, y] and ``distance``).
+    """
+    return {"schema": SCHEMA, "verdicts": [jsonable(v.to_json()) for v in verdicts]}
+
+
+def exit_status(verdicts: Sequence[Verdict]) -> int:
+    """0 when every verdict holds, else 1."""
+    return 0 if all(v.verdict == "holds" for v in verdicts) else 1
+
+
+def _fmt_margin(v: Verdict) -> str:
+    if v.margin is None:
+        return "-"
+    return f"{v.margin:.4g}"
+
+
+def _fmt_witness(v: Verdict) -> str:
+    w = v.witness
+    if not w:
+        return ""
+    parts = []
+    if "point" in w and isinstance(w["point"], list | tuple) and len(w["point"]) >= 2:
+        parts.append(f"point ({float(w['point'][0]):.4g}, {float(w['point'][1]):.4g})")
+    if "time" in w and isinstance(w["time"], int | float):
+        parts.append(f"t = {float(w['time']):.3f} s")
+    robots = w.get("robots")
+    if isinstance(robots, list | tuple) and robots and len(robots) <= 4:
+        parts.append("robots " + ", ".join(str(r) for r in robots))
+    if "distance" in w and isinstance(w["distance"], int | float):
+        parts.append(f"distance {float(w['distance']):.4g}")
+    if "item" in w:
+        parts.append(str(w["item"]))
+    if not parts and "reason" in w:
+        parts.append(str(w["reason"])[:60])
+    return "; ".join(parts)
+
+
+def print_verdicts(
+    verdicts: Sequence[Verdict], console: Console | None = None, title: str | None = None
+) -> None:
+    """Print the verdicts as a table (code, verdict, margin, message) and a one-line summary."""
+    console = console or Console()
+    table = Table(title=title, show_lines=True, expand=False)
+    table.add_column("code", style="bold", no_wrap=True)
+    table.add_column("verdict", no_wrap=True)
+    table.add_column("margin", justify="right", no_wrap=True)
+    table.add_column("message (witness)", overflow="fold")
+    for v in verdicts:
+        style = STYLES.get(v.verdict, "")
+        text = v.message
+        witness = _fmt_witness(v)
+        if witness and v.verdict != "holds":
+            text += f"\n[dim]witness: {witness}[/dim]"
+        table.add_row(
+            f"{v.code}\n[dim]{TITLES.get(v.code, '')}[/dim]",
+            f"[{style}]{v.verdict}[/{style}]",
+            _fmt_margin(v),
+            text,
+        )
+    console.print(table)
+    counts = {
+        k: sum(1 for v in verdicts if v.verdict == k) for k in ("holds", "violated", "undecided")
+    }
+    summary = ", ".join(f"{n} {k}" for k, n in counts.items() if n)
+    console.print(f"{len(verdicts)} properties: {summary}")
+
+
+@click.command(name="verify")
+@click.argument("trace_path", metavar="TRACE.json", type=click.Path(dir_okay=False))
+@click.option(
+    "--json",
+    "as_json",
+    is_flag=True,
+    help="Print the verdicts as JSON (schema covproof.verdicts/1).",
+)
+@click.option(
+    "--only",
+    "only",
+    multiple=True,
+    type=click.Choice(CODES, case_sensitive=False),
+    help="Check only this property (repeatable); default: all.",
+)
+def command(trace_path: str, as_json: bool, only: tuple[str, ...]) -> None:
+    """Check every property (COV OVL CON STK COL FRM PRM) on a trace file.
+
+    Exit status: 0 all hold, 1 a property is violated or undecided, 2 the
+    trace is missing, unreadable or malformed.
+    """
+    from covproof.properties import check_all
+    from covproof.trace import load_trace
+
+    trace = load_trace(trace_path)
+    codes = tuple(c.upper() for c in only) or CODES
+    verdicts = check_all(trace, codes=codes)
+    if as_json:
+        click.echo(json.dumps(verdicts_to_json(verdicts), allow_nan=False, indent=2))
+    else:
+        print_verdicts(
+            verdicts, title=f"{trace_path}: N = {trace.n_robots}, {len(trace.times)} samples"
+        )
+    sys.exit(
+        exit_status(verdicts)
+    )  # a bare click Exit would be swallowed by the non-standalone main

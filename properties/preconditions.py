@@ -1,0 +1,266 @@
+"""PRM: the paper's preconditions on the parameters and the layout, itemised.
+
+Each item has a status: ``holds``, ``boundary`` (the value equals the bound
+within rounding, e.g. the reference setting's d = s_r, which §3 uses although
+§2.1 asks d < s_r) or ``violated``. PRM is violated if any item is; otherwise
+it holds with the smallest item margin (0 for a boundary item). Margins are
+in each item's unit (m, robots or rad).
+"""
+
+from __future__ import annotations
+
+import math
+from itertools import combinations
+from typing import Any
+
+import numpy as np
+import shapely
+from covproof.properties.common import make_verdict
+
+from covproof.trace import Trace
+from covproof.verdicts import Verdict
+
+#: Relative tolerance for "equal to the bound".
+PRM_RTOL = 1e-9
+#: Largest relative excess of the convex hull's area that still counts as convex.
+CONVEX_RTOL = 1e-9
+
+
+def obstacle_diameter(polygon: shapely.Polygon) -> float:
+    """Largest vertex-to-vertex distance of a polygon (its diameter)."""
+    v = np.asarray(polygon.exterior.coords)[:-1]
+    if len(v) < 2:
+        return 0.0
+    return float(np.hypot(*(v[:, None, :] - v[None, :, :]).transpose(2, 0, 1)).max())
+
+
+def _item(
+    name: str,
+    value: float,
+    bound: float,
+    strict: bool,
+    section: str,
+    unit: str = "m",
+    upper: bool = True,
+    note: str = "",
+) -> dict[str, Any]:
+    """One precondition ``value < bound`` (``upper``) or ``value > bound``; strict or not."""
+    margin = (bound - value) if upper else (value - bound)
+    tol = PRM_RTOL * max(1.0, abs(value), abs(bound))
+    if abs(margin) <= tol:
+        # At the bound: allowed by a closed bound, the boundary case of a strict one.
+        status, margin = ("boundary" if strict else "holds"), 0.0
+    elif margin < 0.0:
+        status = "violated"
+    else:
+        status = "holds"
+    op = ("<" if strict else "<=") if upper else (">" if strict else ">=")
+    return {
+        "name": name,
+        "relation": op,
+        "value": float(value),
+        "bound": float(bound),
+        "margin": float(margin),
+        "unit": unit,
+        "status": status,
+        "section": section,
+        "note": note,
+    }
+
+
+def precondition_items(trace: Trace) -> list[dict[str, Any]]:
+    """Every precondition of §2.1-2.4 as an item (see the module docstring)."""
+    p = trace.params
+    items = [
+        _item(
+            "s_t > s_r / 2",
+            p.s_t,
+            p.s_r / 2.0,
+            True,
+            "§2.1 (1)",
+            upper=False,
+            note="neighbouring target discs overlap",
+        ),
+        _item("s_t < s_r", p.s_t, p.s_r, True, "§2.1 (1)"),
+        _item("d < s_r", p.d, p.s_r, True, "§2.1", note="§3 uses d = s_r"),
+        _item(
+            "d < 2 s_t",
+            p.d,
+            2.0 * p.s_t,
+            True,
+            "§2.1, Figure 1",
+            note="target discs of formation neighbours overlap",
+        ),
+        _item("d_o < s_r", p.d_o, p.s_r, True, "§2.2"),
+        _item("gamma > 0", p.gamma, 0.0, True, "§2.2", unit="rad", upper=False),
+        _item("gamma < pi/4", p.gamma, math.pi / 4.0, True, "§2.2", unit="rad"),
+        _item(
+            "subgroup size N/2 >= 3",
+            float(p.N // 2),
+            3.0,
+            False,
+            "§2.3",
+            unit="robots",
+            upper=False,
+        ),
+    ]
+    sizes = _split_sizes(trace)
+    if sizes:
+        items.append(
+            _item(
+                "every subgroup formed has >= 3 robots",
+                float(min(sizes)),
+                3.0,
+                False,
+                "§2.3",
+                unit="robots",
+                upper=False,
+            )
+        )
+    refused = trace.events_of("split_refused")
+    if refused:
+        e = refused[0]
+        size = float(e.data.get("size", 0))
+        items.append(
+            {
+                "name": "no split refused for a too-small subgroup",
+                "relation": ">=",
+                "value": size,
+                "bound": 3.0,
+                "margin": -float(len(refused)),
+                "unit": "splits",
+                "status": "violated",
+                "section": "§2.3",
+                "note": f"{len(refused)} split(s) refused, first at t = {e.t:.3f} s (subgroup of {int(size)})",
+            }
+        )
+    max_diam = (p.N / 2.0 - 3.0) * p.d
+    diameters = [obstacle_diameter(ob) for ob in trace.layout.obstacles]
+    if diameters:
+        j = int(np.argmax(diameters))
+        items.append(
+            _item(
+                f"obstacle diameter <= (N/2 - 3) d (largest: obstacle {j})",
+                diameters[j],
+                max_diam,
+                False,
+                "§2.2",
+            )
+        )
+    else:
+        items.append(
+            _item("obstacle diameter <= (N/2 - 3) d (no obstacles)", 0.0, max_diam, False, "§2.2")
+        )
+    paper_width = (p.N / 2.0 - 1.0) * p.d
+    widest = max([s.width for s in trace.strips] + [p.width])
+    items.append(_item("strip width <= (N/2 - 1) d", widest, paper_width, False, "§2.2, §2.4"))
+    items.append(_convexity_item(trace))
+    items.append(_disjoint_item(trace))
+    return items
+
+
+def _split_sizes(trace: Trace) -> list[int]:
+    sizes = []
+    for e in trace.events_of("split"):
+        group = e.data.get("group")
+        if not (isinstance(group, list | tuple) and len(group) == 2 and len(e.robots) >= 2):
+            continue
+        lo, hi = sorted(int(g) for g in group)
+        j = min(e.robots[0], e.robots[1])
+        sizes += [j - lo + 1, hi - j]
+    return sizes
+
+
+def _convexity_item(trace: Trace) -> dict[str, Any]:
+    worst, which = 0.0, -1
+    for j, ob in enumerate(trace.layout.obstacles):
+        excess = (ob.convex_hull.area - ob.area) / max(ob.convex_hull.area, 1e-300)
+        if excess > worst:
+            worst, which = excess, j
+    ok = worst <= CONVEX_RTOL
+    note = "" if ok else f"obstacle {which} is not convex"
+    # Convexity is yes or no: no margin enters PRM's.
+    return {
+        "name": "obstacles convex (hull-area excess, relative)",
+        "relation": "<=",
+        "value": worst,
+        "bound": CONVEX_RTOL,
+        "margin": math.inf,
+        "unit": "",
+        "status": "holds" if ok else "violated",
+        "section": "§1, §2.2",
+        "note": note,
+    }
+
+
+def _disjoint_item(trace: Trace) -> dict[str, Any]:
+    obs = trace.layout.obstacles
+    if len(obs) < 2:
+        return {
+            "name": "obstacles disjoint",
+            "relation": ">",
+            "value": math.inf,
+            "bound": 0.0,
+            "margin": math.inf,
+            "unit": "m",
+            "status": "holds",
+            "section": "§2.2",
+            "note": "fewer than two obstacles",
+        }
+    gaps = [
+        (float(shapely.distance(a, b)), i, j) for (i, a), (j, b) in combinations(enumerate(obs), 2)
+    ]
+    gap, i, j = min(gaps)
+    item = _item(f"obstacles disjoint (closest: {i} and {j})", gap, 0.0, True, "§2.2", upper=False)
+    if item["status"] == "boundary":
+        item["status"] = "violated"  # touching obstacles are not disjoint
+    return item
+
+
+def check_prm(trace: Trace) -> Verdict:
+    """PRM: the paper's preconditions hold for the parameters and the layout.
+
+    ``details["items"]`` lists each with status holds / boundary / violated.
+    """
+    items = precondition_items(trace)
+    bad = [it for it in items if it["status"] == "violated"]
+    boundary = [it for it in items if it["status"] == "boundary"]
+    finite = [it["margin"] for it in items if math.isfinite(it["margin"])]
+    margin = min(finite) if finite else None
+    details = {
+        "items": [
+            {
+                k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in it.items()
+            }
+            for it in items
+        ]
+    }
+    p = trace.params
+    if bad:
+        it = bad[0]
+        witness = {
+            "item": it["name"],
+            "value": it["value"],
+            "bound": it["bound"],
+            "section": it["section"],
+        }
+        more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+        msg = f"precondition {it['name']} fails: {it['value']:.6g} against {it['bound']:.6g} ({it['section']}){more}"
+        if it.get("note"):
+            msg += f"; {it['note']}"
+        return make_verdict("PRM", "violated", margin, witness, msg, details)
+    msg = f"all {len(items)} preconditions hold"
+    if boundary:
+        notes = []
+        for it in boundary:
+            if it["name"] == "d < s_r":
+                notes.append(f"d = s_r = {p.s_r:g}: boundary case of d < s_r (§2.1); §3 uses it")
+            else:
+                notes.append(
+                    f"{it['name']} at its bound {it['bound']:.6g} ({it['section']}): boundary case"
+                )
+        msg = f"all {len(items)} preconditions hold or sit on their bound; " + "; ".join(notes)
+    else:
+        msg += f" (smallest margin {margin:.4g})" if margin is not None else ""
+    return make_verdict("PRM", "holds", margin, None, msg, details)

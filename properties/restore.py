@@ -1,0 +1,208 @@
+"""FRM: after each obstacle, the preferred formation is restored.
+
+Definitions (docs/properties.md):
+
+* *deviation* of robots R at time t: with ``o_i`` the preferred-formation
+  offsets of the strip (:func:`covproof.formation.formation_offsets_world`)
+  and ``q_i = p_i(t) - o_i``, the largest ``|q_i - mean(q)|`` over R. It is 0
+  exactly when R stands in the preferred formation.
+* *restored*: deviation <= ``tolerance`` (default 0.1 d, 0.33 m in the
+  reference setting).
+* *restoration distance*: the rejoined robots R (the ``group`` of the
+  ``rejoin`` event, else all) must be restored within ``distance`` (default
+  2 s_r) of forward travel of their centroid after the rejoin. A rejoin whose
+  strip ends first is *not judged* (listed in ``details``); it does not
+  violate FRM.
+
+Deviation is convex in time on each sample interval (a maximum of norms of
+affine functions), so its minimum over an interval is found by ternary search;
+samples alone would only over-estimate it.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+from covproof.properties.common import (
+    MAX_LISTED,
+    Phase,
+    make_verdict,
+    phase_at,
+    positions_at,
+    robots_witness,
+    sweep_phases,
+)
+
+from covproof.formation import formation_offsets_world
+from covproof.trace import Trace
+from covproof.verdicts import Verdict
+
+#: Default tolerance, in units of d.
+TOLERANCE_D = 0.1
+#: Default restoration distance, in units of s_r.
+DISTANCE_SR = 2.0
+
+
+def formation_deviation(
+    positions: np.ndarray, offsets: np.ndarray, robots: np.ndarray
+) -> np.ndarray:
+    """Deviation from the preferred formation of ``robots`` (``positions`` ``(..., N, 2)``)."""
+    q = positions[..., robots, :] - offsets[robots]
+    c = q.mean(axis=-2, keepdims=True)
+    return np.hypot(q[..., 0] - c[..., 0], q[..., 1] - c[..., 1]).max(axis=-1)
+
+
+def _deviation_at(
+    trace: Trace, t: np.ndarray, offsets: np.ndarray, robots: np.ndarray
+) -> np.ndarray:
+    return formation_deviation(positions_at(trace, t), offsets, robots)
+
+
+def _min_on_interval(
+    trace: Trace, a: float, b: float, offsets: np.ndarray, robots: np.ndarray
+) -> tuple[float, float]:
+    """Smallest deviation on [a, b] inside one sample interval (convex: ternary search)."""
+    lo, hi = a, b
+    for _ in range(60):
+        if hi - lo <= 1e-9 * max(1.0, abs(hi)):
+            break
+        m1, m2 = lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0
+        d1, d2 = _deviation_at(trace, np.array([m1, m2]), offsets, robots)
+        if d1 <= d2:
+            hi = m2
+        else:
+            lo = m1
+    t = 0.5 * (lo + hi)
+    return float(_deviation_at(trace, np.array([t]), offsets, robots)[0]), t
+
+
+def restoration(
+    trace: Trace, t_rejoin: float, robots: np.ndarray, phase: Phase, tol: float, distance: float
+) -> dict[str, Any]:
+    """Judge one rejoin: when (and after how much travel) the formation is back within ``tol``."""
+    offsets = formation_offsets_world(trace.params, phase.strip)
+    heading = float(phase.strip.heading)
+    times = trace.times
+    y0 = float(positions_at(trace, t_rejoin)[robots, 1].mean())
+    # Candidate times: the rejoin, then the samples of the phase after it.
+    ts = np.concatenate(([t_rejoin], times[(times > t_rejoin) & (times <= phase.t1)]))
+    if ts[-1] < phase.t1:
+        ts = np.append(ts, phase.t1)
+    travel = heading * (positions_at(trace, ts)[:, robots, 1].mean(axis=1) - y0)
+    beyond = np.flatnonzero(travel >= distance)
+    complete = len(beyond) > 0
+    if complete:
+        # Cut the window where travel reaches the distance (linear in between).
+        j = int(beyond[0])
+        if j > 0:
+            f = (distance - travel[j - 1]) / (travel[j] - travel[j - 1])
+            t_end = float(ts[j - 1] + f * (ts[j] - ts[j - 1]))
+            ts = np.append(ts[:j], t_end)
+        else:
+            ts = ts[:1]
+        travel = heading * (positions_at(trace, ts)[:, robots, 1].mean(axis=1) - y0)
+    dev = _deviation_at(trace, ts, offsets, robots)
+    ok = np.flatnonzero(dev <= tol)
+    if len(ok) == 0 and len(ts) > 1:
+        # Samples over-estimate a convex minimum: search each interval.
+        best = [
+            _min_on_interval(trace, float(a), float(b), offsets, robots)
+            for a, b in itertools.pairwise(ts)
+        ]
+        m = int(np.argmin([d for d, _ in best]))
+        if best[m][0] <= tol:
+            t_ok = best[m][1]
+            tr_ok = heading * (float(positions_at(trace, t_ok)[robots, 1].mean()) - y0)
+            return {
+                "t_rejoin": t_rejoin,
+                "restored": True,
+                "t_restored": t_ok,
+                "travel": tr_ok,
+                "deviation": best[m][0],
+                "judged": True,
+            }
+        worst_dev, t_best = best[m]
+    elif len(ok):
+        k = int(ok[0])
+        return {
+            "t_rejoin": t_rejoin,
+            "restored": True,
+            "t_restored": float(ts[k]),
+            "travel": float(travel[k]),
+            "deviation": float(dev[k]),
+            "judged": True,
+        }
+    else:
+        worst_dev, t_best = float(dev[0]), float(ts[0])
+    return {
+        "t_rejoin": t_rejoin,
+        "restored": False,
+        "t_end": float(ts[-1]),
+        "deviation": worst_dev,
+        "t_best": t_best,
+        "judged": complete,
+    }
+
+
+def check_frm(
+    trace: Trace, tolerance: float | None = None, distance: float | None = None
+) -> Verdict:
+    """FRM: the preferred formation is restored within ``distance`` of travel after each rejoin.
+
+    Margin: the smallest ``distance - travel needed`` over judged rejoins (m).
+    """
+    p = trace.params
+    tol = TOLERANCE_D * p.d if tolerance is None else tolerance
+    dist = DISTANCE_SR * p.s_r if distance is None else distance
+    phases = sweep_phases(trace)
+    results: list[dict[str, Any]] = []
+    for e in trace.events_of("rejoin"):
+        group = e.data.get("group")
+        if isinstance(group, list | tuple) and len(group) == 2:
+            a, b = sorted(int(g) for g in group)
+            robots = np.arange(a, b + 1)
+        else:
+            robots = np.arange(trace.n_robots)
+        phase = phase_at(phases, e.t)
+        if phase is None:
+            results.append(
+                {
+                    "t_rejoin": e.t,
+                    "restored": False,
+                    "judged": False,
+                    "note": "rejoin outside any strip sweep",
+                }
+            )
+            continue
+        res = restoration(trace, e.t, robots, phase, tol, dist)
+        res["robots"] = [int(robots[0]), int(robots[-1])]
+        results.append(res)
+    details: dict[str, Any] = {"tolerance": tol, "distance": dist, "rejoins": results[:MAX_LISTED]}
+    failed = [r for r in results if r["judged"] and not r["restored"]]
+    unjudged = [r for r in results if not r["judged"] and not r["restored"]]
+    if failed:
+        r = failed[0]
+        lo, hi = r.get("robots", [0, trace.n_robots - 1])
+        witness = robots_witness(
+            r["t_best"],
+            list(range(lo, hi + 1)),
+            deviation=r["deviation"],
+            bound=tol,
+            t_rejoin=r["t_rejoin"],
+            window_end=r["t_end"],
+        )
+        msg = f"after the rejoin at t = {r['t_rejoin']:.3f} s, robots {lo}-{hi} did not return within {tol:.3g} m of the preferred formation within {dist:.3g} m of travel (closest: {r['deviation']:.3g} m at t = {r['t_best']:.3f} s)"
+        return make_verdict("FRM", "violated", None, witness, msg, details)
+    judged = [r for r in results if r["restored"]]
+    margin = min((dist - r["travel"] for r in judged), default=None)
+    if not results:
+        msg = "no obstacle was passed (no rejoin): nothing to restore"
+    else:
+        msg = f"the preferred formation (tolerance {tol:.3g} m) was restored after {len(judged)} rejoin(s) within {dist:.3g} m of travel"
+        if margin is not None:
+            msg += f" (margin {margin:.3g} m)"
+        if unjudged:
+            msg += f"; {len(unjudged)} rejoin(s) too close to a strip end to judge"
+    return make_verdict("FRM", "holds", margin, None, msg, details)
