@@ -249,12 +249,6 @@ class InlineExecutor:
         return "in-process"
 
 
-def _worker_init() -> None:
-    # Workers share the machine with the driver; keep BLAS from oversubscribing it.
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-
-
 class LocalExecutor:
     """``jobs`` spawned worker processes (spawn, never fork: see the module doc)."""
 
@@ -268,7 +262,6 @@ class LocalExecutor:
         return ProcessPoolExecutor(
             max_workers=self.workers,
             mp_context=multiprocessing.get_context("spawn"),
-            initializer=_worker_init,
         )
 
     def submit(self, task: BatchTask) -> Future[BatchResult]:
