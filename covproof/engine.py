@@ -342,7 +342,7 @@ class Engine:
         self.emit("obstacle_detected", [s], obstacle=ob, distance=round(dist, 6), bearing=round(bearing, 6))
         if made is not None:
             self.emit("made_leader", [made], obstacle=parent.obstacle)
-        self.emit("split", list(pair), group=[int(self.slot_robot[iv.a]), int(self.slot_robot[iv.b])], obstacle=ob, depth=split.depth)
+        self.emit("split", list(pair), group=sorted([int(self.slot_robot[iv.a]), int(self.slot_robot[iv.b])]), obstacle=ob, depth=split.depth)
         self.add_fact(s, Knowledge(frozenset({split})))
         return True
 
@@ -370,7 +370,7 @@ class Engine:
                 fact = Knowledge(frozenset(), frozenset({sp.ident}), frozenset({sp.obstacle}))
                 self.add_fact(lo, fact)
                 self.add_fact(hi, fact)
-                self.emit("rejoin", [lo, hi], group=[int(self.slot_robot[sp.a]), int(self.slot_robot[sp.b])], obstacle=sp.obstacle)
+                self.emit("rejoin", [lo, hi], group=sorted([int(self.slot_robot[sp.a]), int(self.slot_robot[sp.b])]), obstacle=sp.obstacle)
                 if sp.made_leader is not None:
                     self.emit("leader_released", [sp.made_leader], follows=int(self.slot_robot[sp.made_leader - 1 if sp.made_leader == sp.b else sp.made_leader + 1]))
                 changed = True
@@ -422,13 +422,26 @@ class Engine:
             d_dist, d_ob = self.world.nearest(desired)
             unreachable = d_dist < self.world.offset * 0.999
             blocked, b_ob = self.world.blocked_segments(self.pos[slots], desired, buffer=p.robot_radius + 0.02)
+            # Hysteresis: a wall-follower leaves the wall only once its straight
+            # path clears the obstacle by half the wall clearance, or it chatters.
+            following = self.wall[slots] >= 0
+            if following.any():
+                wide, w_ob = self.world.blocked_segments(
+                    self.pos[slots[following]], desired[following], buffer=p.robot_radius + 0.5 * p.wall_clearance
+                )
+                blocked[following] |= wide
+                b_ob[following] = np.where(b_ob[following] >= 0, b_ob[following], w_ob)
             for k, s in enumerate(slots.tolist()):
                 reason = "unreachable" if unreachable[k] else "blocked" if blocked[k] else "no-neighbour" if lost[k] else ""
                 ob = int(d_ob[k]) if unreachable[k] else int(b_ob[k]) if blocked[k] else self.los_obstacle(s, tg.followed[k])
                 moves[s] = self.follower_move(s, structure, desired[k], int(tg.followed[k]), int(tg.side[k]), reason, ob, seen, step)
 
     def is_hidden(self, s: int, nb: int) -> bool:
-        blocked, _ = self.world.blocked_segments(self.pos[[s]], self.info_pos[s, [nb]])
+        """Would ``nb`` be in range where it was last heard of, but behind an obstacle?"""
+        where = self.info_pos[s, [nb]]
+        if math.dist(self.pos[s], where[0]) > self.p.s_r * (1 + 1e-9):
+            return False
+        blocked, _ = self.world.blocked_segments(self.pos[[s]], where)
         return bool(blocked[0])
 
     def relayed_target(self, s: int, nb: int, tg, k: int) -> np.ndarray:
@@ -468,16 +481,23 @@ class Engine:
         if self.sticky[s]:
             cx, cy = self.world.centroids[int(self.wall[s])]
             rear = (cx, cy, int(self.wall_dir[s]))
-        return limit_step(self.pos[s], move, math.inf, anchor, p.s_r - 0.1, rear)
+        limited = limit_step(self.pos[s], move, math.inf, anchor, p.s_r - 0.1, rear)
+        if rear is not None and self.pos[s, 1] > rear[1] and not limited.any():
+            # Waiting at the back of the obstacle with no partner in sight: it
+            # is not coming this way (the obstacle was not between the halves).
+            self.sticky[s] = False
+        return limited
 
     def side_of_leader(self, iv, ob: int, side: int) -> int:
         """The paper's side, reversed round an obstacle on the subgroup leader's line."""
         anchor = {"left": 0, "right": self.p.N - 1}.get(iv.anchor)
         if anchor is None or anchor not in self.leaders or iv.a not in (0,) and iv.b != self.p.N - 1:
             return side
-        line = self.leaders[anchor].line_x
+        leader = self.leaders[anchor]
         minx, _, maxx, _ = self.world.obstacles[ob].bounds
-        if minx < line < maxx:
+        # On the leader's boundary the leader goes round inside, unless it met a
+        # dead end there and projected its boundary outwards (§2.5).
+        if minx < leader.base_x < maxx and not leader.projections.get(ob):
             return -side
         return side
 
@@ -490,8 +510,13 @@ class Engine:
             # Met (§2.4): from now on the ordinary conditions of §2.2 apply.
             self.sticky[s] = False
             return True
+        # Round the back of the obstacle with no partner in sight: the partner is
+        # not coming this way (the obstacle was not between the subgroups).
         ob = int(self.wall[s])
-        return self.pos[s, 1] > self.world.max_y[ob] + self.p.robot_diameter
+        if self.pos[s, 1] >= self.world.max_y[ob] + self.world.offset - 0.05:
+            self.sticky[s] = False
+            return True
+        return False
 
     def move_made_leader(self, s: int, structure: Structure) -> np.ndarray:
         """§2.3: a made leader follows the edge of the first obstacle."""
@@ -584,7 +609,7 @@ class Engine:
         speed = min(max(need, 0.5 * p.v), p.v_max)
         if need > p.v_max and not st.capped:
             st.capped = True
-            self.emit("leader_speed_capped", [s], needed=round(need, 6) if need < 1e6 else None)
+            self.emit("leader_speed_capped", [s], needed=round(float(need), 6) if need < 1e6 else None)
         return contour_step(self.world, ob, pos, dir_in, speed * dt)
 
     def project(self, s: int, st: LeaderState, ob: int, pos: np.ndarray, dir_in: int) -> np.ndarray:
@@ -598,6 +623,12 @@ class Engine:
             self.emit("stuck", [s], reason=f"more than {p.projection_limit} projections at obstacle {ob}")
             self.done = True
         st.mode, st.obstacle = "out", ob
+        # The subgroup's followers now pass outside, behind their leader:
+        # those already going round this obstacle choose their side again.
+        iv = self.structure_of(s).interval(s)
+        for f in range(iv.a, iv.b + 1):
+            if f != s and self.wall[f] == ob and not self.sticky[f]:
+                self.wall[f] = -1
         return contour_step(self.world, ob, pos, -dir_in, p.v_max * p.dt)
 
     # ----------------------------------------------------------------- safety
