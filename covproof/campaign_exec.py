@@ -131,6 +131,10 @@ class WorkerDied(Exception):
     """A worker process died (or the Dask scheduler gave up on the task)."""
 
 
+class WorkerStartError(RuntimeError):
+    """Worker processes cannot start at all: a set-up problem, not a finding."""
+
+
 def example_buffer(seed: int, index: int) -> bytes:
     """The input bytes of example ``index`` of campaign ``seed``."""
     return random.Random(f"covproof:{seed}:{index}").randbytes(BUFFER_BYTES)
@@ -259,10 +263,22 @@ class LocalExecutor:
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(
-            max_workers=self.workers,
-            mp_context=multiprocessing.get_context("spawn"),
+        pool = ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
         )
+        # A worker that cannot even start (a script without the
+        # ``if __name__ == "__main__":`` guard re-runs itself in every spawned
+        # child) must not be mistaken for a layout that kills its worker.
+        try:
+            pool.submit(os.getpid).result()
+        except BrokenProcessPool:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise WorkerStartError(
+                "local worker processes die on start-up; if you call covproof from a script, "
+                'put the call under `if __name__ == "__main__":` (workers are spawned and '
+                "re-import the main module)"
+            ) from None
+        return pool
 
     def submit(self, task: BatchTask) -> Future[BatchResult]:
         return self._pool.submit(run_batch, task)
