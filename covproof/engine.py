@@ -419,6 +419,15 @@ class Engine:
                 if not self.is_hidden(s, nb):
                     lost[k] = False
                     desired[k] = self.relayed_target(s, nb, tg, k)
+            # Hysteresis for condition 3 too: a wall-follower must see its
+            # neighbour clear of the obstacle by half the clearance to stop.
+            grazing = (self.wall[slots] >= 0) & ~lost & (tg.followed >= 0)
+            if grazing.any():
+                g = np.nonzero(grazing)[0]
+                hid, _ = self.world.blocked_segments(
+                    self.pos[slots[g]], self.pos[tg.followed[g]], buffer=0.5 * p.wall_clearance
+                )
+                lost[g[hid]] = True
             d_dist, d_ob = self.world.nearest(desired)
             unreachable = d_dist < self.world.offset * 0.999
             blocked, b_ob = self.world.blocked_segments(self.pos[slots], desired, buffer=p.robot_radius + 0.02)
@@ -560,7 +569,7 @@ class Engine:
             structure = self.structure_of(s)
             iv = structure.interval(s)
             split = iv.anchor != "both"
-            if not split and st.line_x != st.base_x and st.mode == "line":
+            if st.line_x != st.base_x and st.mode == "line" and (not split or self.has_passed(s, st)):
                 st.line_x = st.base_x
                 self.emit("boundary_restored", [s])
             lead = 0.0
@@ -577,6 +586,15 @@ class Engine:
                 v_lead = min(v_lead, p.v * float(np.clip(1.0 - (ahead - 0.02) / 0.5, 0.0, 1.0)))
             v_lead = max(0.0, min(v_lead, (self.cap[s] - self.pos[s, 1]) / p.dt))
             moves[s] = self.leader_move(s, st, v_lead)
+
+    def has_passed(self, s: int, st: LeaderState) -> bool:
+        """The leader is past every obstacle it projected its boundary for.
+
+        Contact with the other subgroup cannot come back while the projected
+        half keeps its extra width (docs/interpretation.md §9), so the leader
+        also returns once the obstacle is behind it.
+        """
+        return all(self.pos[s, 1] > self.world.max_y[ob] + self.world.offset for ob in st.projections)
 
     def leader_move(self, s: int, st: LeaderState, v_lead: float) -> np.ndarray:
         """Boundary following, going round boundary obstacles, dead ends (§2.5)."""
