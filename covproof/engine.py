@@ -358,7 +358,8 @@ class Engine:
                 if not seen[lo, hi]:
                     self.apart.add(sp.ident)
                     continue
-                if self.wall[lo] >= 0 or self.wall[hi] >= 0:
+                made = {m for m, _ in self.structure_of(slot).made_leaders}
+                if (self.wall[lo] >= 0 and lo not in made) or (self.wall[hi] >= 0 and hi not in made):
                     continue
                 want = self.offsets[hi] - self.offsets[lo]
                 near = np.hypot(*((self.pos[hi] - self.pos[lo]) - want)) <= tol
@@ -539,7 +540,10 @@ class Engine:
             self.emit("wall_follow_on", [s], obstacle=ob, reason="leader")
         move = contour_step(self.world, ob, self.pos[s], direction, self.p.v * self.p.dt)
         nb = s - 1 if s == iv.b else s + 1
-        return limit_step(self.pos[s], move, math.inf, self.pos[nb], self.p.s_r - 0.1)
+        # Like a middle robot (§2.4) it waits at the back of the obstacle for
+        # its neighbour from the other half instead of circling the obstacle.
+        cx, cy = self.world.centroids[ob]
+        return limit_step(self.pos[s], move, math.inf, self.pos[nb], self.p.s_r - 0.1, (cx, cy, direction))
 
     def publish_angles(self) -> None:
         """§2.4: the middle robot of a split subgroup stretches it as far as needed."""
