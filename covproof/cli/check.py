@@ -42,6 +42,9 @@ from covproof.campaign_exec import make_executor
 from covproof.errors import InputError
 from covproof.params import Params, load_params
 
+#: Columns of the output when stdout is not a terminal.
+PIPE_WIDTH = 120
+
 
 def load_evaluator(spec: str) -> Callable[..., Any]:
     """Import ``MODULE:FUNCTION`` for ``--evaluator``."""
@@ -219,6 +222,8 @@ def command(
             fix="use the form tcp://HOST:PORT",
         )
     console = Console()
+    if not console.is_terminal:
+        console = Console(width=PIPE_WIDTH)  # piped: keep table rows on one line
     err = Console(stderr=True)
     campaign = Campaign(
         params=params,
