@@ -132,7 +132,9 @@ def step_towards(pos: np.ndarray, target: np.ndarray, max_step: float) -> np.nda
     return delta * scale[..., None]
 
 
-def contour_step(world: World, obstacle: int, p: np.ndarray, direction: int, length: float) -> np.ndarray:
+def contour_step(
+    world: World, obstacle: int, p: np.ndarray, direction: int, length: float
+) -> np.ndarray:
     """Displacement of a wall-follower: towards the contour point ``length`` ahead.
 
     A robot on the contour slides along it; one off it closes in diagonally.

@@ -25,9 +25,9 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from covproof.controller import (
+    BACKWARD_SLOPE,
     CCW,
     CW,
-    BACKWARD_SLOPE,
     contour_step,
     follower_targets,
     is_leader_slot,
@@ -131,7 +131,8 @@ class Engine:
         self.offsets = np.asarray(self.form.offsets)
         self.slot_robot = slot_to_robot(n, self.strip.heading)
         local_obs = [
-            shapely.transform(ob, lambda c: to_local(c, self.strip, self.y_min, self.y_max)) for ob in self.layout.obstacles
+            shapely.transform(ob, lambda c: to_local(c, self.strip, self.y_min, self.y_max))
+            for ob in self.layout.obstacles
         ]
         self.world = World(local_obs, p.robot_radius, p.wall_clearance)
         if world_pos is None:
@@ -339,10 +340,22 @@ class Engine:
             parent=-1 if parent is None else parent.ident,
         )
         self.next_split_id += 1
-        self.emit("obstacle_detected", [s], obstacle=ob, distance=round(dist, 6), bearing=round(bearing, 6))
+        self.emit(
+            "obstacle_detected",
+            [s],
+            obstacle=ob,
+            distance=round(dist, 6),
+            bearing=round(bearing, 6),
+        )
         if made is not None:
             self.emit("made_leader", [made], obstacle=parent.obstacle)
-        self.emit("split", list(pair), group=sorted([int(self.slot_robot[iv.a]), int(self.slot_robot[iv.b])]), obstacle=ob, depth=split.depth)
+        self.emit(
+            "split",
+            list(pair),
+            group=sorted([int(self.slot_robot[iv.a]), int(self.slot_robot[iv.b])]),
+            obstacle=ob,
+            depth=split.depth,
+        )
         self.add_fact(s, Knowledge(frozenset({split})))
         return True
 
@@ -359,7 +372,9 @@ class Engine:
                     self.apart.add(sp.ident)
                     continue
                 made = {m for m, _ in self.structure_of(slot).made_leaders}
-                if (self.wall[lo] >= 0 and lo not in made) or (self.wall[hi] >= 0 and hi not in made):
+                if (self.wall[lo] >= 0 and lo not in made) or (
+                    self.wall[hi] >= 0 and hi not in made
+                ):
                     continue
                 want = self.offsets[hi] - self.offsets[lo]
                 near = np.hypot(*((self.pos[hi] - self.pos[lo]) - want)) <= tol
@@ -371,9 +386,22 @@ class Engine:
                 fact = Knowledge(frozenset(), frozenset({sp.ident}), frozenset({sp.obstacle}))
                 self.add_fact(lo, fact)
                 self.add_fact(hi, fact)
-                self.emit("rejoin", [lo, hi], group=sorted([int(self.slot_robot[sp.a]), int(self.slot_robot[sp.b])]), obstacle=sp.obstacle)
+                self.emit(
+                    "rejoin",
+                    [lo, hi],
+                    group=sorted([int(self.slot_robot[sp.a]), int(self.slot_robot[sp.b])]),
+                    obstacle=sp.obstacle,
+                )
                 if sp.made_leader is not None:
-                    self.emit("leader_released", [sp.made_leader], follows=int(self.slot_robot[sp.made_leader - 1 if sp.made_leader == sp.b else sp.made_leader + 1]))
+                    self.emit(
+                        "leader_released",
+                        [sp.made_leader],
+                        follows=int(
+                            self.slot_robot[
+                                sp.made_leader - 1 if sp.made_leader == sp.b else sp.made_leader + 1
+                            ]
+                        ),
+                    )
                 changed = True
         return changed
 
@@ -389,7 +417,8 @@ class Engine:
         for slots_list in views.values():
             structure = self.structure_of(slots_list[0])
             slots = np.array(
-                [s for s in slots_list if not is_leader_slot(s, structure.interval(s), n)], dtype=np.int64
+                [s for s in slots_list if not is_leader_slot(s, structure.interval(s), n)],
+                dtype=np.int64,
             )
             for s in slots_list:
                 iv = structure.interval(s)
@@ -399,7 +428,9 @@ class Engine:
                 continue
             far = np.array([max(structure.interval(s).far_end, 0) for s in slots])
             angles = self.info_angle[slots, far]
-            tg = follower_targets(p, self.form, structure, self.pos, predicted, self.vel, angles, slots)
+            tg = follower_targets(
+                p, self.form, structure, self.pos, predicted, self.vel, angles, slots
+            )
             desired = tg.desired.copy()
             f_seen = seen[slots, tg.followed]
             o_seen = np.where(tg.other >= 0, seen[slots, np.maximum(tg.other, 0)], False)
@@ -408,7 +439,10 @@ class Engine:
             for k in np.nonzero(one)[0]:
                 s = slots[k]
                 nb = tg.followed[k] if f_seen[k] else tg.other[k]
-                shift = (self.form.lateral if nb < s else -self.form.lateral, (1.0 if s % 2 else -1.0) * self.form.forward)
+                shift = (
+                    self.form.lateral if nb < s else -self.form.lateral,
+                    (1.0 if s % 2 else -1.0) * self.form.forward,
+                )
                 desired[k] = predicted[nb] + shift
             # Condition 3 of §2.2 is a neighbour hidden by an obstacle; one that is
             # merely out of range is caught up with at v_max (§2.2 remark), towards
@@ -431,20 +465,48 @@ class Engine:
                 lost[g[hid]] = True
             d_dist, d_ob = self.world.nearest(desired)
             unreachable = d_dist < self.world.offset * 0.999
-            blocked, b_ob = self.world.blocked_segments(self.pos[slots], desired, buffer=p.robot_radius + 0.02)
+            blocked, b_ob = self.world.blocked_segments(
+                self.pos[slots], desired, buffer=p.robot_radius + 0.02
+            )
             # Hysteresis: a wall-follower leaves the wall only once its straight
             # path clears the obstacle by half the wall clearance, or it chatters.
             following = self.wall[slots] >= 0
             if following.any():
                 wide, w_ob = self.world.blocked_segments(
-                    self.pos[slots[following]], desired[following], buffer=p.robot_radius + 0.5 * p.wall_clearance
+                    self.pos[slots[following]],
+                    desired[following],
+                    buffer=p.robot_radius + 0.5 * p.wall_clearance,
                 )
                 blocked[following] |= wide
                 b_ob[following] = np.where(b_ob[following] >= 0, b_ob[following], w_ob)
             for k, s in enumerate(slots.tolist()):
-                reason = "unreachable" if unreachable[k] else "blocked" if blocked[k] else "no-neighbour" if lost[k] else ""
-                ob = int(d_ob[k]) if unreachable[k] else int(b_ob[k]) if blocked[k] else self.los_obstacle(s, tg.followed[k])
-                moves[s] = self.follower_move(s, structure, desired[k], int(tg.followed[k]), int(tg.side[k]), reason, ob, seen, step)
+                reason = (
+                    "unreachable"
+                    if unreachable[k]
+                    else "blocked"
+                    if blocked[k]
+                    else "no-neighbour"
+                    if lost[k]
+                    else ""
+                )
+                ob = (
+                    int(d_ob[k])
+                    if unreachable[k]
+                    else int(b_ob[k])
+                    if blocked[k]
+                    else self.los_obstacle(s, tg.followed[k])
+                )
+                moves[s] = self.follower_move(
+                    s,
+                    structure,
+                    desired[k],
+                    int(tg.followed[k]),
+                    int(tg.side[k]),
+                    reason,
+                    ob,
+                    seen,
+                    step,
+                )
 
     def is_hidden(self, s: int, nb: int) -> bool:
         """Would ``nb`` be in range where it was last heard of, but behind an obstacle?"""
@@ -471,7 +533,9 @@ class Engine:
         dist, idx = self.world.nearest(self.pos[[s]])
         return int(idx[0]) if dist[0] <= self.p.s_r else -1
 
-    def follower_move(self, s, structure, desired, followed, side, reason, ob, seen, step) -> np.ndarray:
+    def follower_move(
+        self, s, structure, desired, followed, side, reason, ob, seen, step
+    ) -> np.ndarray:
         p = self.p
         iv = structure.interval(s)
         if self.wall[s] < 0 and reason and ob >= 0:
@@ -501,7 +565,11 @@ class Engine:
     def side_of_leader(self, iv, ob: int, side: int) -> int:
         """The paper's side, reversed round an obstacle on the subgroup leader's line."""
         anchor = {"left": 0, "right": self.p.N - 1}.get(iv.anchor)
-        if anchor is None or anchor not in self.leaders or iv.a not in (0,) and iv.b != self.p.N - 1:
+        if (
+            anchor is None
+            or anchor not in self.leaders
+            or (iv.a not in (0,) and iv.b != self.p.N - 1)
+        ):
             return side
         leader = self.leaders[anchor]
         minx, _, maxx, _ = self.world.obstacles[ob].bounds
@@ -543,7 +611,9 @@ class Engine:
         # Like a middle robot (§2.4) it waits at the back of the obstacle for
         # its neighbour from the other half instead of circling the obstacle.
         cx, cy = self.world.centroids[ob]
-        return limit_step(self.pos[s], move, math.inf, self.pos[nb], self.p.s_r - 0.1, (cx, cy, direction))
+        return limit_step(
+            self.pos[s], move, math.inf, self.pos[nb], self.p.s_r - 0.1, (cx, cy, direction)
+        )
 
     def publish_angles(self) -> None:
         """§2.4: the middle robot of a split subgroup stretches it as far as needed."""
@@ -573,20 +643,28 @@ class Engine:
             structure = self.structure_of(s)
             iv = structure.interval(s)
             split = iv.anchor != "both"
-            if st.line_x != st.base_x and st.mode == "line" and (not split or self.has_passed(s, st)):
+            if (
+                st.line_x != st.base_x
+                and st.mode == "line"
+                and (not split or self.has_passed(s, st))
+            ):
                 st.line_x = st.base_x
                 self.emit("boundary_restored", [s])
             lead = 0.0
             if split and iv.far_end >= 0:
                 fe = iv.far_end
-                lead = (self.pos[s, 1] - self.offsets[s, 1]) - (self.info_pos[s, fe, 1] - self.offsets[fe, 1])
+                lead = (self.pos[s, 1] - self.offsets[s, 1]) - (
+                    self.info_pos[s, fe, 1] - self.offsets[fe, 1]
+                )
             v_lead = leader_speed(p, split, lead)
             other = n - 1 - s
             if self.info_t[s, other] >= self.t - 1e-9:
                 # Keep level with the other leader while news of it is current
                 # (it is relayed through the group); stale news is ignored, or
                 # two separated leaders would each wait for the other.
-                ahead = (self.pos[s, 1] - self.offsets[s, 1]) - (self.info_pos[s, other, 1] - self.offsets[other, 1])
+                ahead = (self.pos[s, 1] - self.offsets[s, 1]) - (
+                    self.info_pos[s, other, 1] - self.offsets[other, 1]
+                )
                 v_lead = min(v_lead, p.v * float(np.clip(1.0 - (ahead - 0.02) / 0.5, 0.0, 1.0)))
             v_lead = max(0.0, min(v_lead, (self.cap[s] - self.pos[s, 1]) / p.dt))
             moves[s] = self.leader_move(s, st, v_lead)
@@ -598,7 +676,9 @@ class Engine:
         half keeps its extra width (docs/interpretation.md §9), so the leader
         also returns once the obstacle is behind it.
         """
-        return all(self.pos[s, 1] > self.world.max_y[ob] + self.world.offset for ob in st.projections)
+        return all(
+            self.pos[s, 1] > self.world.max_y[ob] + self.world.offset for ob in st.projections
+        )
 
     def leader_move(self, s: int, st: LeaderState, v_lead: float) -> np.ndarray:
         """Boundary following, going round boundary obstacles, dead ends (§2.5)."""
@@ -609,7 +689,9 @@ class Engine:
         target = np.array([st.line_x, pos[1] + v_lead * dt])
         straight = step_towards(pos, target, p.v_max * dt)
         look = straight + (0.0, 0.1 if v_lead > 0 else 0.0)
-        blocked, which = self.world.blocked_segments(pos[None], (pos + look)[None], buffer=p.robot_radius + 0.5 * p.wall_clearance)
+        blocked, which = self.world.blocked_segments(
+            pos[None], (pos + look)[None], buffer=p.robot_radius + 0.5 * p.wall_clearance
+        )
         if not blocked[0]:
             if st.mode == "around":
                 self.emit("wall_follow_off", [s], obstacle=st.obstacle)
@@ -631,7 +713,9 @@ class Engine:
         speed = min(max(need, 0.5 * p.v), p.v_max)
         if need > p.v_max and not st.capped:
             st.capped = True
-            self.emit("leader_speed_capped", [s], needed=round(float(need), 6) if need < 1e6 else None)
+            self.emit(
+                "leader_speed_capped", [s], needed=round(float(need), 6) if need < 1e6 else None
+            )
         return contour_step(self.world, ob, pos, dir_in, speed * dt)
 
     def project(self, s: int, st: LeaderState, ob: int, pos: np.ndarray, dir_in: int) -> np.ndarray:
@@ -640,9 +724,17 @@ class Engine:
         count = st.projections.get(ob, 0) + 1
         st.projections[ob] = count
         st.line_x += st.outward * self.strip.width / 8.0
-        self.emit("boundary_projection", [s], obstacle=ob, count=count, offset=round(abs(st.line_x - st.base_x), 9))
+        self.emit(
+            "boundary_projection",
+            [s],
+            obstacle=ob,
+            count=count,
+            offset=round(abs(st.line_x - st.base_x), 9),
+        )
         if count > p.projection_limit:
-            self.emit("stuck", [s], reason=f"more than {p.projection_limit} projections at obstacle {ob}")
+            self.emit(
+                "stuck", [s], reason=f"more than {p.projection_limit} projections at obstacle {ob}"
+            )
             self.done = True
         st.mode, st.obstacle = "out", ob
         # The subgroup's followers now pass outside, behind their leader:
@@ -715,7 +807,10 @@ class Engine:
         n = self.p.N
         if any(k.active for k in self.know) or (self.wall >= 0).any():
             return False
-        if any(self.pos[s, 1] < self.cap[s] - 1e-6 or st.line_x != st.base_x for s, st in self.leaders.items()):
+        if any(
+            self.pos[s, 1] < self.cap[s] - 1e-6 or st.line_x != st.base_x
+            for s, st in self.leaders.items()
+        ):
             return False
         ref = self.pos[0] - self.offsets[0]
         return bool(np.abs(self.pos - (ref + self.offsets)).max() <= STRIP_END_TOL) and n > 0
@@ -741,7 +836,9 @@ class Engine:
         p = self.p
         delta = self.targets - self.pos
         far = np.hypot(delta[:, 0], delta[:, 1])
-        blocked, which = self.world.blocked_segments(self.pos, self.targets, buffer=p.robot_radius + 0.02)
+        blocked, which = self.world.blocked_segments(
+            self.pos, self.targets, buffer=p.robot_radius + 0.02
+        )
         if not blocked.any():
             duration = max(far.max() / p.v_max, p.dt)
             self.advance(delta, duration)
@@ -752,7 +849,9 @@ class Engine:
                 sp = contour.locate(self.pos[s])
                 ccw = contour.tangent_at(sp, CCW)
                 direction = CCW if float(np.dot(ccw, delta[s])) >= 0 else CW
-                moves[s] = contour_step(self.world, int(which[s]), self.pos[s], direction, p.v_max * p.dt)
+                moves[s] = contour_step(
+                    self.world, int(which[s]), self.pos[s], direction, p.v_max * p.dt
+                )
             self.advance(self.make_safe(moves), p.dt)
         if np.abs(self.targets - self.pos).max() <= 1e-9:
             world_pos = np.empty_like(self.pos)

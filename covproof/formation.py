@@ -111,7 +111,12 @@ def plan_strips(params: Params, layout: Layout) -> tuple[Strip, ...]:
         edges.pop()
     edges.append(maxx)
     return tuple(
-        Strip(index=k, x_min=float(edges[k]), x_max=float(edges[k + 1]), heading=1 if k % 2 == 0 else -1)
+        Strip(
+            index=k,
+            x_min=float(edges[k]),
+            x_max=float(edges[k + 1]),
+            heading=1 if k % 2 == 0 else -1,
+        )
         for k in range(len(edges) - 1)
     )
 

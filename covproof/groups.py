@@ -46,7 +46,9 @@ class Knowledge:
     def merge(self, other: Knowledge) -> Knowledge:
         if other is self or other == self:
             return self
-        return Knowledge(self.splits | other.splits, self.rejoined | other.rejoined, self.passed | other.passed)
+        return Knowledge(
+            self.splits | other.splits, self.rejoined | other.rejoined, self.passed | other.passed
+        )
 
     @property
     def active(self) -> tuple[Split, ...]:
@@ -121,7 +123,11 @@ def split_pair(a: int, b: int) -> tuple[int, int] | None:
 def derive_structure(n: int, active: tuple[Split, ...]) -> Structure:
     """Subgroups, anchors and made leaders implied by the active splits."""
     by_id = {s.ident: s for s in active}
-    made = {s.made_leader: s.lead_obstacle for s in active if s.made_leader is not None and s.parent in by_id}
+    made = {
+        s.made_leader: s.lead_obstacle
+        for s in active
+        if s.made_leader is not None and s.parent in by_id
+    }
     cuts = sorted(active, key=lambda s: s.low)
     intervals: list[Interval] = []
     interval_of = [0] * n
@@ -134,7 +140,9 @@ def derive_structure(n: int, active: tuple[Split, ...]) -> Structure:
         left_leader = start == 0 or start in made
         right_leader = end == n - 1 or end in made
         obstacle = _interval_obstacle(by_id, left_split, right_split)
-        intervals.append(Interval(start, end, left_leader, right_leader, left_split, right_split, obstacle))
+        intervals.append(
+            Interval(start, end, left_leader, right_leader, left_split, right_split, obstacle)
+        )
         for s in range(start, end + 1):
             interval_of[s] = len(intervals) - 1
         if cut is not None:

@@ -68,7 +68,11 @@ def _feature(polygon: Polygon, role: str, index: int | None = None) -> dict[str,
     props: dict[str, Any] = {"role": role}
     if index is not None:
         props["id"] = index
-    return {"type": "Feature", "properties": props, "geometry": {"type": "Polygon", "coordinates": [ring]}}
+    return {
+        "type": "Feature",
+        "properties": props,
+        "geometry": {"type": "Polygon", "coordinates": [ring]},
+    }
 
 
 def make_layout(
@@ -86,7 +90,9 @@ def make_layout(
     return validate_layout(field_poly, polys, name=name, source=source)
 
 
-def validate_layout(field: Polygon, obstacles: list[Polygon], name: str = "", source: str = "<layout>") -> Layout:
+def validate_layout(
+    field: Polygon, obstacles: list[Polygon], name: str = "", source: str = "<layout>"
+) -> Layout:
     """Check every rule of the model's world and return the frozen layout."""
     _check_polygon(field, source, "the field")
     minx, miny, maxx, maxy = field.bounds
@@ -129,26 +135,49 @@ def validate_layout(field: Polygon, obstacles: list[Polygon], name: str = "", so
                     field=f"obstacle {a}",
                     fix="the paper's obstacles are disjoint (§2.2): move one or merge them into one convex obstacle",
                 )
-    return Layout(field=orient(Polygon(field.exterior.coords), 1.0), obstacles=tuple(clean), name=name)
+    return Layout(
+        field=orient(Polygon(field.exterior.coords), 1.0), obstacles=tuple(clean), name=name
+    )
 
 
 def _check_polygon(poly: Polygon, source: str, label: str) -> None:
     coords = np.asarray(poly.exterior.coords) if not poly.is_empty else np.empty((0, 2))
     if coords.size and not np.isfinite(coords).all():
-        raise InputError(source, f"{label} has a non-finite coordinate", field=label, fix="every coordinate must be a finite number")
+        raise InputError(
+            source,
+            f"{label} has a non-finite coordinate",
+            field=label,
+            fix="every coordinate must be a finite number",
+        )
     if poly.is_empty or len(coords) < 4 or poly.area <= 0.0:
-        raise InputError(source, f"{label} is empty or has no area", field=label, fix="give at least three distinct vertices")
+        raise InputError(
+            source,
+            f"{label} is empty or has no area",
+            field=label,
+            fix="give at least three distinct vertices",
+        )
     if len(poly.interiors):
-        raise InputError(source, f"{label} has holes", field=label, fix="obstacles and field are simple polygons")
+        raise InputError(
+            source, f"{label} has holes", field=label, fix="obstacles and field are simple polygons"
+        )
     if not poly.is_valid:
         reason = shapely.is_valid_reason(poly)
-        raise InputError(source, f"{label} is not a valid polygon: {reason}", field=label, fix="remove the self-intersection or repeated vertices")
+        raise InputError(
+            source,
+            f"{label} is not a valid polygon: {reason}",
+            field=label,
+            fix="remove the self-intersection or repeated vertices",
+        )
 
 
 def layout_from_geojson(data: Any, source: str = "<geojson>") -> Layout:
     """Parse a GeoJSON FeatureCollection with one ``role: field`` polygon and obstacle polygons."""
     if not isinstance(data, dict) or data.get("type") != "FeatureCollection":
-        raise InputError(source, "not a GeoJSON FeatureCollection", fix='the top level needs "type": "FeatureCollection"')
+        raise InputError(
+            source,
+            "not a GeoJSON FeatureCollection",
+            fix='the top level needs "type": "FeatureCollection"',
+        )
     features = data.get("features")
     if not isinstance(features, list):
         raise InputError(source, '"features" is missing or not a list', field="features")
@@ -161,18 +190,35 @@ def layout_from_geojson(data: Any, source: str = "<geojson>") -> Layout:
         props = feat.get("properties") or {}
         role = props.get("role") if isinstance(props, dict) else None
         if role not in ("field", "obstacle"):
-            raise InputError(source, f"role {role!r} is neither 'field' nor 'obstacle'", field=where, fix='add "properties": {"role": "obstacle"} (or "field")')
+            raise InputError(
+                source,
+                f"role {role!r} is neither 'field' nor 'obstacle'",
+                field=where,
+                fix='add "properties": {"role": "obstacle"} (or "field")',
+            )
         poly = _polygon_from_geometry(feat.get("geometry"), source, where)
         if role == "field":
             if field is not None:
-                raise InputError(source, "a second field polygon", field=where, fix="a layout has exactly one feature with role 'field'")
+                raise InputError(
+                    source,
+                    "a second field polygon",
+                    field=where,
+                    fix="a layout has exactly one feature with role 'field'",
+                )
             field = poly
         else:
             obstacles.append(poly)
     if field is None:
-        raise InputError(source, "no feature with role 'field'", field="features", fix='add the field rectangle with "properties": {"role": "field"}')
+        raise InputError(
+            source,
+            "no feature with role 'field'",
+            field="features",
+            fix='add the field rectangle with "properties": {"role": "field"}',
+        )
     name = data.get("name", "")
-    return validate_layout(field, obstacles, name=name if isinstance(name, str) else "", source=source)
+    return validate_layout(
+        field, obstacles, name=name if isinstance(name, str) else "", source=source
+    )
 
 
 def _polygon_from_geometry(geom: Any, source: str, where: str) -> Polygon:
@@ -189,7 +235,12 @@ def _polygon_from_geometry(geom: Any, source: str, where: str) -> Polygon:
     except (TypeError, ValueError, IndexError):
         raise InputError(source, "a vertex is not a pair of numbers", field=where) from None
     if not all(math.isfinite(c) for p in pts for c in p):
-        raise InputError(source, "a vertex has a non-finite coordinate", field=where, fix="every coordinate must be a finite number")
+        raise InputError(
+            source,
+            "a vertex has a non-finite coordinate",
+            field=where,
+            fix="every coordinate must be a finite number",
+        )
     if len(pts) < 4:
         raise InputError(source, "a polygon ring needs at least 4 positions (closed)", field=where)
     return Polygon(pts)

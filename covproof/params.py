@@ -96,11 +96,25 @@ SPECS: tuple[Spec, ...] = (
         choices=WALL_SIDES,
     ),
     Spec("dt", float, "control period of every robot during manoeuvres, s"),
-    Spec("wall_clearance", float, "gap kept between a wall-following robot's disc and the obstacle, m"),
+    Spec(
+        "wall_clearance",
+        float,
+        "gap kept between a wall-following robot's disc and the obstacle, m",
+    ),
     Spec("stretch_rate", float, "largest rate at which the formation angle changes, rad/s (§2.4)"),
-    Spec("meet_tolerance", float, "how close to their desired relative position the split pair must be to count as met, m (§2.2)"),
-    Spec("projection_limit", int, "largest number of outward boundary projections per leader and obstacle (§2.5)"),
-    Spec("time_factor", float, "simulated-time limit as a multiple of the obstacle-free sweep time"),
+    Spec(
+        "meet_tolerance",
+        float,
+        "how close to their desired relative position the split pair must be to count as met, m (§2.2)",
+    ),
+    Spec(
+        "projection_limit",
+        int,
+        "largest number of outward boundary projections per leader and obstacle (§2.5)",
+    ),
+    Spec(
+        "time_factor", float, "simulated-time limit as a multiple of the obstacle-free sweep time"
+    ),
 )
 
 SPEC_BY_KEY = {spec.key: spec for spec in SPECS}
@@ -184,7 +198,12 @@ def params_from_mapping(data: dict[str, Any], source: str = "<mapping>") -> Para
         values[key] = _check_value(spec, raw, source)
     params = Params(**values)
     if params.N < 2:
-        raise InputError(source, f"N = {params.N}: the model needs at least 2 robots", field="N", fix="set N >= 2")
+        raise InputError(
+            source,
+            f"N = {params.N}: the model needs at least 2 robots",
+            field="N",
+            fix="set N >= 2",
+        )
     return params
 
 
@@ -206,15 +225,23 @@ def _check_value(spec: Spec, raw: Any, source: str) -> Any:
                 source, f"{spec.key} = {raw!r} must be a whole number", field=spec.key, fix=spec.doc
             )
         if raw <= 0:
-            raise InputError(source, f"{spec.key} = {raw} must be positive", field=spec.key, fix=spec.doc)
+            raise InputError(
+                source, f"{spec.key} = {raw} must be positive", field=spec.key, fix=spec.doc
+            )
         return raw
     if isinstance(raw, bool) or not isinstance(raw, int | float):
-        raise InputError(source, f"{spec.key} = {raw!r} must be a number", field=spec.key, fix=spec.doc)
+        raise InputError(
+            source, f"{spec.key} = {raw!r} must be a number", field=spec.key, fix=spec.doc
+        )
     value = float(raw)
     if not math.isfinite(value):
-        raise InputError(source, f"{spec.key} = {raw} is not a finite number", field=spec.key, fix=spec.doc)
+        raise InputError(
+            source, f"{spec.key} = {raw} is not a finite number", field=spec.key, fix=spec.doc
+        )
     if spec.positive and value <= 0.0:
-        raise InputError(source, f"{spec.key} = {raw} must be positive", field=spec.key, fix=spec.doc)
+        raise InputError(
+            source, f"{spec.key} = {raw} must be positive", field=spec.key, fix=spec.doc
+        )
     return value
 
 
@@ -226,13 +253,19 @@ def load_params(path: str | Path | None) -> Params:
     try:
         text = Path(path).read_bytes().decode("utf-8")
     except FileNotFoundError:
-        raise InputError(source, "no such parameter file", fix="check the path, or omit it for the reference setting") from None
+        raise InputError(
+            source,
+            "no such parameter file",
+            fix="check the path, or omit it for the reference setting",
+        ) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(source, f"cannot read the parameter file: {exc}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(source, f"not valid TOML: {exc}", fix="see docs/parameters.md for the format") from None
+        raise InputError(
+            source, f"not valid TOML: {exc}", fix="see docs/parameters.md for the format"
+        ) from None
     return params_from_mapping(data, source=source)
 
 

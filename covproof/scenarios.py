@@ -15,10 +15,15 @@ from covproof.layout import Layout, make_layout
 from covproof.params import Params
 
 
-def regular_polygon(cx: float, cy: float, radius: float, sides: int = 8, phase: float = 0.0) -> list[tuple[float, float]]:
+def regular_polygon(
+    cx: float, cy: float, radius: float, sides: int = 8, phase: float = 0.0
+) -> list[tuple[float, float]]:
     """Vertices of a regular polygon (counter-clockwise), diameter <= 2 * radius."""
     return [
-        (cx + radius * math.cos(phase + 2 * math.pi * k / sides), cy + radius * math.sin(phase + 2 * math.pi * k / sides))
+        (
+            cx + radius * math.cos(phase + 2 * math.pi * k / sides),
+            cy + radius * math.sin(phase + 2 * math.pi * k / sides),
+        )
         for k in range(sides)
     ]
 
@@ -50,7 +55,9 @@ def figure4(params: Params | None = None) -> Layout:
     w = p.width
     x6 = 5 * w / (p.N - 1)  # robot 6's lateral slot in the fitted zigzag
     r = min(0.3 * (p.N / 2 - 3) * p.d, w / 6)
-    return make_layout((0.0, 0.0, w, 45.0), [regular_polygon(x6 - 0.6, 18.0, r, 8, math.pi / 8)], name="figure4")
+    return make_layout(
+        (0.0, 0.0, w, 45.0), [regular_polygon(x6 - 0.6, 18.0, r, 8, math.pi / 8)], name="figure4"
+    )
 
 
 def figure5(params: Params | None = None, mirrored: bool = False) -> Layout:
@@ -66,7 +73,9 @@ def figure5(params: Params | None = None, mirrored: bool = False) -> Layout:
     wedge = [(2.2 * s, 16.0), (8.3 * s, 13.5), (7.9 * s, 18.8)]
     if mirrored:
         wedge = mirror_x(wedge, w / 2)
-    return make_layout((0.0, 0.0, w, 40.0), [wedge], name="figure5-mirror" if mirrored else "figure5")
+    return make_layout(
+        (0.0, 0.0, w, 40.0), [wedge], name="figure5-mirror" if mirrored else "figure5"
+    )
 
 
 def figure6_passable(params: Params | None = None) -> Layout:

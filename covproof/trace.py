@@ -155,9 +155,18 @@ class Trace:
 def trace_from_json(data: Any, source: str = "<trace>") -> Trace:
     """Rebuild a trace from its JSON form, checking the schema and shapes."""
     if not isinstance(data, dict):
-        raise InputError(source, "a trace is a JSON object", fix="pass a file written by 'covproof simulate --trace'")
+        raise InputError(
+            source,
+            "a trace is a JSON object",
+            fix="pass a file written by 'covproof simulate --trace'",
+        )
     if data.get("schema") != SCHEMA:
-        raise InputError(source, f"schema {data.get('schema')!r} is not {SCHEMA!r}", field="schema", fix="re-run 'covproof simulate' to write a current trace")
+        raise InputError(
+            source,
+            f"schema {data.get('schema')!r} is not {SCHEMA!r}",
+            field="schema",
+            fix="re-run 'covproof simulate' to write a current trace",
+        )
     for key in ("parameters", "layout", "times", "positions", "events"):
         if key not in data:
             raise InputError(source, f"missing {key!r}", field=key)
@@ -167,22 +176,39 @@ def trace_from_json(data: Any, source: str = "<trace>") -> Trace:
         times = np.asarray(data["times"], dtype=float)
         positions = np.asarray(data["positions"], dtype=float)
     except (TypeError, ValueError):
-        raise InputError(source, "times or positions are not numeric arrays", field="positions") from None
+        raise InputError(
+            source, "times or positions are not numeric arrays", field="positions"
+        ) from None
     if times.ndim != 1 or len(times) == 0:
         raise InputError(source, "times must be a non-empty list of numbers", field="times")
     if positions.shape != (len(times), params.N, 2):
-        raise InputError(source, f"positions have shape {positions.shape}, expected ({len(times)}, {params.N}, 2)", field="positions")
+        raise InputError(
+            source,
+            f"positions have shape {positions.shape}, expected ({len(times)}, {params.N}, 2)",
+            field="positions",
+        )
     if not (np.isfinite(times).all() and np.isfinite(positions).all()):
-        raise InputError(source, "times or positions contain a non-finite number", field="positions")
+        raise InputError(
+            source, "times or positions contain a non-finite number", field="positions"
+        )
     if len(times) > 1 and not (np.diff(times) > 0).all():
         k = int(np.argmin(np.diff(times) > 0))
-        raise InputError(source, f"times are not strictly increasing at index {k + 1}", field="times")
+        raise InputError(
+            source, f"times are not strictly increasing at index {k + 1}", field="times"
+        )
     events = []
     for k, raw in enumerate(data["events"]):
         if not isinstance(raw, dict) or "t" not in raw or "kind" not in raw:
             raise InputError(source, "an event needs 't' and 'kind'", field=f"events[{k}]")
         extra = {key: val for key, val in raw.items() if key not in ("t", "kind", "robots")}
-        events.append(Event(float(raw["t"]), str(raw["kind"]), tuple(int(r) for r in raw.get("robots", ())), extra))
+        events.append(
+            Event(
+                float(raw["t"]),
+                str(raw["kind"]),
+                tuple(int(r) for r in raw.get("robots", ())),
+                extra,
+            )
+        )
     strips = tuple(
         Strip(int(s["index"]), float(s["x_min"]), float(s["x_max"]), int(s["heading"]))
         for s in data.get("strips", [])

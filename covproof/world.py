@@ -36,7 +36,9 @@ class Contour:
         return float(shapely.line_locate_point(self.ring, shapely.points(point)))
 
     def point_at(self, s: float) -> np.ndarray:
-        return np.asarray(shapely.get_coordinates(shapely.line_interpolate_point(self.ring, s % self.length))[0])
+        return np.asarray(
+            shapely.get_coordinates(shapely.line_interpolate_point(self.ring, s % self.length))[0]
+        )
 
     def tangent_at(self, s: float, direction: int, ds: float = 0.05) -> np.ndarray:
         """Unit tangent at arc length ``s`` for travel ``direction`` (+1 CCW, -1 CW)."""
@@ -68,7 +70,11 @@ class World:
         for geom in self.obstacles:
             shapely.prepare(geom)
         self.max_y = np.array([g.bounds[3] for g in obstacles]) if self.n else np.empty(0)
-        self.centroids = shapely.get_coordinates(shapely.centroid(self.obstacles)) if self.n else np.empty((0, 2))
+        self.centroids = (
+            shapely.get_coordinates(shapely.centroid(self.obstacles))
+            if self.n
+            else np.empty((0, 2))
+        )
         self._contours: dict[int, Contour] = {}
 
     # -- distances -----------------------------------------------------------------
@@ -94,7 +100,9 @@ class World:
         coords = shapely.get_coordinates(near).reshape(-1, 2, 2)
         return coords[:, 0, :]
 
-    def blocked_segments(self, a: np.ndarray, b: np.ndarray, buffer: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def blocked_segments(
+        self, a: np.ndarray, b: np.ndarray, buffer: float = 0.0
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Which segments a[i]-b[i] come within ``buffer`` of an obstacle.
 
         Returns a boolean mask and, for blocked segments, one obstacle index
@@ -145,7 +153,9 @@ class World:
         ends = pts + np.array([0.0, travel])
         margin = 0.02 * distance + 1e-6
         seg_i, ob_i = self.tree.query(
-            shapely.linestrings(np.stack([pts, ends], axis=1)), predicate="dwithin", distance=distance + margin
+            shapely.linestrings(np.stack([pts, ends], axis=1)),
+            predicate="dwithin",
+            distance=distance + margin,
         )
         if len(seg_i) == 0:
             return math.inf

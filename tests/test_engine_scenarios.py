@@ -1,0 +1,192 @@
+"""The paper's situations, simulated: what the paper says happens, happens.
+
+Robots are 0-based here (robot i is the paper's robot i+1).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+import shapely
+
+from covproof.engine import simulate
+from covproof.formation import formation_offsets_world
+from covproof.params import Params
+from covproof.scenarios import SCENARIOS
+
+
+@functools.cache
+def run(name: str, **changes) -> object:
+    params = Params(**changes)
+    return simulate(params, SCENARIOS[name](params))
+
+
+def kinds(trace) -> list[str]:
+    return [e.kind for e in trace.events]
+
+
+def robots_of(trace, kind: str) -> set[int]:
+    return {r for e in trace.events_of(kind) for r in e.robots}
+
+
+ALL = [
+    ("figure4", {}),
+    ("figure5", {}),
+    ("figure5-mirror", {}),
+    ("figure6-passable", {}),
+    ("figure6-dead-end", {}),
+    ("figure7", {}),
+    ("figure4", {"N": 11}),
+]
+
+
+@pytest.mark.parametrize(("name", "changes"), ALL)
+def test_every_trace_respects_speed_and_obstacles(name, changes):
+    trace = run(name, **changes)
+    p = trace.params
+    steps = np.diff(trace.positions, axis=0)
+    speed = np.hypot(steps[..., 0], steps[..., 1]) / np.diff(trace.times)[:, None]
+    assert speed.max() <= p.v_max * (1 + 1e-9)
+    # Every straight move keeps the robot disc off every obstacle.
+    a = trace.positions[:-1].reshape(-1, 2)
+    b = trace.positions[1:].reshape(-1, 2)
+    moved = np.hypot(*(b - a).T) > 0
+    segs = shapely.linestrings(np.stack([a[moved], b[moved]], axis=1))
+    for ob in trace.layout.obstacles:
+        assert shapely.distance(segs, ob).min() >= p.robot_radius
+
+
+@pytest.mark.parametrize(("name", "changes"), ALL)
+def test_paper_scenarios_finish(name, changes):
+    trace = run(name, **changes)
+    assert kinds(trace)[-1] == "finish", [
+        e for e in trace.events if e.kind in ("time_limit", "stuck")
+    ]
+
+
+def test_figure4_only_robots_5_6_7_wall_follow_and_the_group_regroups():
+    trace = run("figure4")
+    (split,) = trace.events_of("split")
+    assert split.robots == (4, 5)  # the paper's robots 5 and 6
+    assert robots_of(trace, "obstacle_detected") == {5}  # robot 6 meets it (m = 6)
+    assert robots_of(trace, "wall_follow_on") == {4, 5, 6}
+    (rejoin,) = trace.events_of("rejoin")
+    assert rejoin.robots == (4, 5) and rejoin.t > split.t
+
+
+@pytest.mark.parametrize("name", ["figure5", "figure5-mirror"])
+def test_figure5_wedge_stretches_the_squeezed_subgroup(name):
+    trace = run(name)
+    base = Params().width / (Params().N - 1)
+    assert trace.events_of("rejoin")
+    stretched = [e for e in trace.events_of("stretch") if e.data["angle"] > np.pi / 4 + 0.05]
+    assert stretched, "the subgroup passing the narrow gap must spread out (§2.4)"
+    # Stretching raises a split half's link angle (one of the two halves).
+    assert {tuple(e.robots) for e in stretched} <= {(0, 4), (5, 9)}
+    assert base > 0
+
+
+def test_figure6_right_leader_goes_round_inside_without_a_dead_end():
+    trace = run("figure6-passable")
+    strip0_end = trace.events_of("strip_end")[0].t
+    leader = trace.params.N - 1
+    first = [e for e in trace.events if e.t < strip0_end]
+    assert any(
+        e.kind == "wall_follow_on" and e.robots == (leader,) and e.data["reason"] == "leader"
+        for e in first
+    )
+    assert not any(e.kind == "dead_end" for e in first)
+    # While going round, its y keeps growing (§2.5) and it stays inside the strip.
+    k = trace.times < strip0_end
+    ys = trace.positions[k, leader, 1]
+    assert (np.diff(ys) >= -1e-9).all()
+    assert trace.positions[k, leader, 0].max() <= trace.strips[0].x_max + 1e-9
+
+
+def test_figure6_left_dead_end_is_passed_after_outward_projections():
+    trace = run("figure6-dead-end")
+    leader = trace.params.N - 1
+    dead = trace.events_of("dead_end")
+    proj = trace.events_of("boundary_projection")
+    assert dead and proj and all(e.robots == (leader,) for e in dead + proj)
+    w = trace.params.width
+    assert proj[0].data["offset"] == pytest.approx(w / 8)
+    assert max(e.data["count"] for e in proj) <= trace.params.projection_limit
+    assert trace.events_of("boundary_restored")
+    strip0_end = trace.events_of("strip_end")[0].t
+    k = trace.times < strip0_end
+    assert trace.positions[k, leader, 0].max() > trace.strips[0].x_max + w / 8 - 1e-6
+
+
+def test_figure7_three_strips_alternate_heading_and_leader_sides():
+    trace = run("figure7")
+    assert [e.data["heading"] for e in trace.events_of("transition_end")] == [-1, 1]
+    assert len(trace.events_of("strip_end")) == 3
+    p = trace.params
+    for e, strip in zip(trace.events_of("transition_end"), trace.strips[1:], strict=True):
+        k = int(np.searchsorted(trace.times, e.t))
+        pos = trace.positions[k]
+        # At the start of each strip the group stands in that strip's formation.
+        ref = pos - formation_offsets_world(p, strip)
+        assert np.abs(ref - ref[0]).max() < 1e-6
+        # Robot 1 and robot N sit on the strip's two boundaries.
+        xs = sorted([pos[0, 0], pos[-1, 0]])
+        assert xs == pytest.approx([strip.x_min, strip.x_max])
+    # Every point of the field's far edges is reached by the front row.
+    ys = trace.positions[..., 1]
+    assert ys.min() == pytest.approx(0.0) and ys.max() == pytest.approx(30.0)
+
+
+def test_odd_n_splits_at_floor_and_ceil():
+    trace = run("figure4", N=11)
+    (split,) = trace.events_of("split")
+    assert split.robots == (4, 5)  # floor(11/2) = 5 and ceil(11/2) = 6, as the paper numbers them
+
+
+def test_nested_split_makes_robot_n_over_2_a_leader():
+    trace = run("nested", N=12)
+    splits = trace.events_of("split")
+    assert [s.robots for s in splits[:2]] == [(5, 6), (2, 3)]
+    assert [s.data["depth"] for s in splits[:2]] == [1, 2]
+    (made,) = trace.events_of("made_leader")
+    assert made.robots == (5,)  # the paper's robot N/2 = 6
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="nested splits end stuck in the current model (STK finding, see docs/interpretation.md §8)",
+)
+def test_nested_split_finishes():
+    assert kinds(run("nested", N=12))[-1] == "finish"
+
+
+def test_split_refused_for_a_subgroup_of_five():
+    """N = 10: a half of 5 cannot split into two subgroups of at least 3 (§2.3)."""
+    from covproof.groups import split_pair
+
+    assert split_pair(0, 9) == (4, 5)
+    assert split_pair(0, 4) is None
+    assert split_pair(0, 5) == (2, 3)
+
+
+def test_same_inputs_same_trace_bit_for_bit():
+    a = simulate(Params(), SCENARIOS["figure5"](Params()))
+    b = simulate(Params(), SCENARIOS["figure5"](Params()))
+    assert np.array_equal(a.positions, b.positions) and np.array_equal(a.times, b.times)
+    assert [e.to_json() for e in a.events] == [e.to_json() for e in b.events]
+
+
+def test_fixed_stepping_is_the_same_model():
+    """Jumping over steady motion changes the samples, not where robots go."""
+    p = Params()
+    lay = SCENARIOS["figure4"](p)
+    jumped, stepped = simulate(p, lay), simulate(p, lay, jump=False)
+    assert len(stepped.times) > len(jumped.times)
+    main = {"split", "rejoin", "strip_end", "finish"}
+    assert [e.kind for e in jumped.events if e.kind in main] == [
+        e.kind for e in stepped.events if e.kind in main
+    ]
+    assert robots_of(jumped, "wall_follow_on") == robots_of(stepped, "wall_follow_on")
+    assert stepped.times[-1] == pytest.approx(jumped.times[-1], abs=1.0)
