@@ -24,9 +24,10 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
+from covproof import bounds_rows, bounds_rows_time
 from covproof import bounds_symbolic as bs
 from covproof.bounds_crosscheck import CrossCheck, crosscheck_cases
-from covproof.bounds_rows import ROW_BUILDERS, BoundRow, RowContext, RowVerdict, fmt
+from covproof.bounds_rows import BoundRow, RowContext, RowVerdict, fmt
 from covproof.params import Params
 
 if TYPE_CHECKING:
@@ -55,7 +56,7 @@ def bounds_table(
     fld = field or DEFAULT_FIELD
     ctx = RowContext(params, bs.symbol_values(params, fld), (float(fld[0]), float(fld[1])), solve)
     rows: list[BoundRow] = []
-    for build in ROW_BUILDERS:
+    for build in (*bounds_rows.ROW_BUILDERS, *bounds_rows_time.ROW_BUILDERS):
         rows += build(ctx)
     return tuple(rows)
 

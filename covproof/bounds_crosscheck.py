@@ -16,12 +16,13 @@ runs them once the engine exists.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numpy as np
 from shapely import affinity
 
+from covproof.formation import preferred_formation
 from covproof.layout import Layout, make_layout
 from covproof.params import Params
 from covproof.scenarios import figure5, figure6_dead_end, figure7, nested
@@ -47,9 +48,9 @@ class CrossCheck:
     layout
         Builds the layout for a parameter set (strip-relative layouts scale with W).
     codes
-        Property codes (:data:`covproof.verdicts.CODES`) that decide the case
-        (a half that cannot reach its partner may show as a broken link, an
-        unsensed gap or a split pair that never meets: CON, COV or STK).
+        Property codes (:data:`covproof.verdicts.CODES`) that decide the case:
+        the properties the bound is about (a span bound is about coverage, so
+        COV), not every property the run may break for other reasons.
     tight
         Whether the outside run must produce a violation of one of ``codes``.
     note
@@ -134,25 +135,27 @@ def crosscheck_cases(params: Params | None = None) -> list[CrossCheck]:
         )
     )
 
-    spacing = paper.width / max(p.N - 1, 1)
-    if p.N > 2 and spacing <= p.d / math.sqrt(2.0):
-        inside = paper.with_(s_t=spacing / 2 * 1.02)
-        outside = paper.with_(s_t=spacing / 2 * 0.95)
-        cases.append(
-            CrossCheck(
-                "lateral_gap/s_t",
-                "lateral_gap",
-                inside,
-                outside,
-                "figure7",
-                figure7,
-                ("COV",),
-                True,
-                f"lateral spacing W/(N-1) = {spacing:.4f} m against 2 s_t = {inside.s_t * 2:.4f} m "
-                f"inside and {outside.s_t * 2:.4f} m outside: outside, the bands swept by neighbours "
-                f"leave lanes of {spacing - 2 * outside.s_t:.4f} m unsensed in free space.",
-            )
+    form = preferred_formation(paper, paper.width)
+    corner = min(float(np.abs(np.diff(form.offsets[:, 0])).max()), form.forward)
+    inside = paper.with_(s_t=corner * 1.02)
+    outside = paper.with_(s_t=corner * 0.95)
+    cases.append(
+        CrossCheck(
+            "strip_end_coverage/s_t",
+            "strip_end_coverage",
+            inside,
+            outside,
+            "figure7",
+            figure7,
+            ("COV",),
+            True,
+            f"the rear leader stops {form.forward:.4f} m short of the field's end and its front "
+            f"neighbour is {corner:.4f} m away: s_t = {inside.s_t:.4f} m covers the corner, "
+            f"{outside.s_t:.4f} m does not. This also decides the lateral-gap bound "
+            f"(2 s_t >= lateral spacing), which is weaker whenever the spacing is at most the "
+            f"depth: no s_t breaks the lateral gap and keeps the corners sensed.",
         )
+    )
 
     model_span = (k - 1) * min(p.d, link)
     inside = p.with_(strip_width=model_span)
@@ -165,7 +168,7 @@ def crosscheck_cases(params: Params | None = None) -> list[CrossCheck]:
             outside,
             "span_wedge",
             span_wedge,
-            ("CON", "COV", "STK"),
+            ("COV",),
             True,
             f"the half spans {span:.4g} m; the wedge's rear corner, where the halves meet, sits 1.4 m "
             f"from the right boundary, so the entry half's wall-follower must be near W - 1.7 m: "
@@ -183,7 +186,7 @@ def crosscheck_cases(params: Params | None = None) -> list[CrossCheck]:
             p.with_(strip_width=naive),
             "figure5",
             figure5,
-            ("CON", "COV", "STK"),
+            ("COV",),
             True,
             f"§2.4's naive strip (N - 1) d = {naive:.4g} m: Figure 5 scaled to it needs the entry half "
             f"to spread over about {7.9 / 13.2 * naive:.4g} m, against {span:.4g} m. It also breaks "
@@ -215,7 +218,7 @@ def crosscheck_cases(params: Params | None = None) -> list[CrossCheck]:
             paper,
             "figure5 (x1 / x1.3)",
             figure5,
-            ("COV", "CON", "STK"),
+            ("COV", "STK"),
             False,
             "Figure 5's wedge has diameter 6.59 m (the paper allows 6.6 m); scaled 1.3x it is 8.6 m "
             "and still leaves both halves a passage. Row obstacle_limit: coverage round an obstacle "

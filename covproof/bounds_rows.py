@@ -137,7 +137,7 @@ def _verdict(margin: sp.Expr | None, ctx: RowContext) -> tuple[float | None, Row
     return value, "holds" if value > 0 else "violated"
 
 
-def _row(
+def make_row(
     ctx: RowContext,
     key: str,
     title: str,
@@ -193,7 +193,7 @@ def _sensor_rows(ctx: RowContext) -> list[BoundRow]:
     p = ctx.params
     overlap_at_sr = ctx.f(2 * s_t - s_r)
     return [
-        _row(
+        make_row(
             ctx,
             "s_t_above_half_s_r",
             "connected robots' target discs overlap: s_r/2 < s_t",
@@ -203,7 +203,7 @@ def _sensor_rows(ctx: RowContext) -> list[BoundRow]:
             note=f"s_t = {fmt(p.s_t, 'm')} against s_r/2 = {ctx.f(s_r / 2)}: two robots at the sensing "
             f"limit s_r overlap by 2 s_t - s_r = {overlap_at_sr}.",
         ),
-        _row(
+        make_row(
             ctx,
             "s_t_below_s_r",
             "target sensor shorter than robot sensor: s_t < s_r",
@@ -212,7 +212,7 @@ def _sensor_rows(ctx: RowContext) -> list[BoundRow]:
             margin=s_r - s_t,
             note=f"s_t = {fmt(p.s_t, 'm')} against s_r = {fmt(p.s_r, 'm')}.",
         ),
-        _row(
+        make_row(
             ctx,
             "d_below_s_r",
             "preferred distance within sensing range: d < s_r",
@@ -227,7 +227,7 @@ def _sensor_rows(ctx: RowContext) -> list[BoundRow]:
                 else "."
             ),
         ),
-        _row(
+        make_row(
             ctx,
             "disc_overlap",
             "target discs of neighbours at distance d overlap: d < 2 s_t",
@@ -237,7 +237,7 @@ def _sensor_rows(ctx: RowContext) -> list[BoundRow]:
             note=f"neighbours at d = {fmt(p.d, 'm')} overlap by 2 s_t - d = {ctx.f(2 * s_t - d)} "
             f"(§2.3: the discs overlap at all times).",
         ),
-        _row(
+        make_row(
             ctx,
             "d_o_below_s_r",
             "obstacle-detection distance within sensor range: d_o < s_r",
@@ -246,7 +246,7 @@ def _sensor_rows(ctx: RowContext) -> list[BoundRow]:
             margin=s_r - bs.d_o,
             note=f"d_o = {fmt(p.d_o, 'm')} against s_r = {fmt(p.s_r, 'm')}.",
         ),
-        _row(
+        make_row(
             ctx,
             "gamma_range",
             "detection cone half-angle in (0, pi/4)",
@@ -270,8 +270,9 @@ def _formation_rows(ctx: RowContext) -> list[BoundRow]:
         "pair": "two robots: one link across the strip",
     }[forms.case]
     paper_zz = 2 * s_t - d * sp.sin(sp.pi / 4)
+    corner = sp.Min(forms.lateral, forms.forward)
     return [
-        _row(
+        make_row(
             ctx,
             "formation_link",
             "longest link of the fitted zigzag within min(s_r, 2 s_t)",
@@ -281,7 +282,7 @@ def _formation_rows(ctx: RowContext) -> list[BoundRow]:
             note=f"zigzag '{p.zigzag}', {case}: longest link {ctx.f(forms.link)} against "
             f"min(s_r, 2 s_t) = {ctx.f(bs.LINK)} (connected and overlapping).",
         ),
-        _row(
+        make_row(
             ctx,
             "lateral_gap",
             "bands swept by neighbours touch: lateral spacing <= 2 s_t",
@@ -292,7 +293,19 @@ def _formation_rows(ctx: RowContext) -> list[BoundRow]:
             f"the paper's pi/4 zigzag (lateral d/sqrt 2 = {ctx.f(d / sp.sqrt(2))}) overlaps by "
             f"{ctx.f(paper_zz)}, the stretched line (pi/2, lateral d) by {ctx.f(2 * s_t - d)}.",
         ),
-        _row(
+        make_row(
+            ctx,
+            "strip_end_coverage",
+            "the field's end corners are sensed: s_t >= min(lateral spacing, depth)",
+            "§2.2, §2.6",
+            corner,
+            margin=s_t - corner,
+            note=f"a strip ends when the zigzag's front row reaches the field's end, so the rear "
+            f"leader stops its depth {ctx.f(forms.forward)} short and its corner is "
+            f"{ctx.f(corner)} from every trajectory (the front neighbour is "
+            f"{ctx.f(forms.lateral)} away), against s_t = {fmt(p.s_t, 'm')}.",
+        ),
+        make_row(
             ctx,
             "strip_width",
             "strip width (N/2 - 1) d",
@@ -319,7 +332,7 @@ def _span_rows(ctx: RowContext) -> list[BoundRow]:
     opt_value, opt_note = _optimum_note(closed, optimum)
     model = (bs.HALF_SMALL - 1) * bs.d
     return [
-        _row(
+        make_row(
             ctx,
             "half_group_span",
             "a half group stretched in a line spans the strip",
@@ -334,7 +347,7 @@ def _span_rows(ctx: RowContext) -> list[BoundRow]:
             f"obstacle end that can lie almost at the far boundary: W = {fmt(p.width, 'm')}."
             + opt_note,
         ),
-        _row(
+        make_row(
             ctx,
             "stretched_span",
             "the model's stretched half group (links at d) spans the strip",
@@ -375,7 +388,7 @@ def _obstacle_rows(ctx: RowContext) -> list[BoundRow]:
         f"(g = r + c = {ctx.f(gap)}) in the worst placement, whatever the obstacle's size."
     )
     return [
-        _row(
+        make_row(
             ctx,
             "obstacle_diameter",
             "largest allowed obstacle diameter (N/2 - 3) d is positive",
@@ -386,7 +399,7 @@ def _obstacle_rows(ctx: RowContext) -> list[BoundRow]:
             note=f"(N/2 - 3) d = {ctx.f(bs.PAPER_OBSTACLE)} = W - 2d for the paper's strip; "
             f"at N <= 6 it allows no obstacle at all.",
         ),
-        _row(
+        make_row(
             ctx,
             "obstacle_free_width",
             "free width beside the largest obstacle leaves both halves a passage",
@@ -399,7 +412,7 @@ def _obstacle_rows(ctx: RowContext) -> list[BoundRow]:
             f"{ctx.f(half - gap - size)}), the far half passes through {ctx.f(free - gap)} and "
             f"covers up to W - g = {ctx.f(bs.W - gap)} (spare {ctx.f(half - bs.W + gap)}).",
         ),
-        _row(
+        make_row(
             ctx,
             "obstacle_limit",
             "largest obstacle both halves can still cover around (computed)",
@@ -421,7 +434,7 @@ def _nesting_rows(ctx: RowContext) -> list[BoundRow]:
         raise AssertionError(f"nesting closed form disagrees with the recursion at N = {n}")
     small = n // 2
     return [
-        _row(
+        make_row(
             ctx,
             "subgroup_size",
             "the first split leaves subgroups of at least 3",
@@ -433,7 +446,7 @@ def _nesting_rows(ctx: RowContext) -> list[BoundRow]:
             note=f"N = {n} splits into {small} + {n - small}; the paper needs two leaders and one "
             f"middle robot per subgroup.",
         ),
-        _row(
+        make_row(
             ctx,
             "nesting_depth",
             "deepest nesting of splits with subgroups of at least 3",
@@ -465,7 +478,7 @@ def _dead_end_rows(ctx: RowContext) -> list[BoundRow]:
         optimum = max_chain_span(p.N, p.s_r, p.s_t)
     opt_value, opt_note = _optimum_note(ctx.num(full_span), optimum)
     return [
-        _row(
+        make_row(
             ctx,
             "projection_step",
             "outward projection step (N/2 - 1) d / 8",
@@ -475,7 +488,7 @@ def _dead_end_rows(ctx: RowContext) -> list[BoundRow]:
             verdict="info",
             note=f"one projection moves the leader's boundary W/8 = {ctx.f(bs.PROJECTION_STEP)} outwards.",
         ),
-        _row(
+        make_row(
             ctx,
             "dead_end_projections",
             "projections a boundary obstacle of the largest size needs",
@@ -488,7 +501,7 @@ def _dead_end_rows(ctx: RowContext) -> list[BoundRow]:
             f"{p.projection_limit}, {ctx.f(n_conn, '')} before the rejoined chain can no longer "
             f"span W + n W/8).",
         ),
-        _row(
+        make_row(
             ctx,
             "dead_end_protrusion",
             "largest protrusion the model can pass by projections",
@@ -504,79 +517,7 @@ def _dead_end_rows(ctx: RowContext) -> list[BoundRow]:
     ]
 
 
-# --- time and speed (§2.6, §3) -------------------------------------------------------
-def _time_rows(ctx: RowContext) -> list[BoundRow]:
-    p = ctx.params
-    fld = ctx.field
-    sweep = bs.SWEEP_TIME
-    plan = bs.sweep_plan(p, fld)
-    sub = RowContext(p, ctx.values | bs.sweep_values(p, fld), fld, ctx.solve)
-    widths = ", ".join(fmt(x) for x in plan.widths)
-    forms = bs.formation_forms(p)
-    size = sp.Max(bs.PAPER_OBSTACLE, 0)
-    split_run = bs.d_o + size + 2 * bs.CLEAR + forms.forward
-    slowdown = split_run * (1 / bs.v0 - 1 / bs.v)
-    detour = sp.pi * (size + 2 * bs.CLEAR) / bs.v_max
-    base = bs.BASELINE_PROGRESS
-    speedup = bs.v_max / base
-    return [
-        _row(
-            sub,
-            "sweep_time",
-            "obstacle-free sweep time of the field",
-            "§2.2, §2.6",
-            sweep,
-            unit="s",
-            verdict="info",
-            note=f"field {fmt(fld[0])} x {fmt(fld[1], 'm')}: {len(plan.widths)} strips ({widths} m) "
-            f"whose leaders drive L minus the zigzag's depth ({fmt(sum(plan.depths), 'm')} in all) "
-            f"at v = {fmt(p.v, 'm/s')}; {len(plan.shifts)} transitions moving the farthest robot "
-            f"{fmt(sum(plan.shifts), 'm')} in all at v_max = {fmt(p.v_max, 'm/s')}.",
-        ),
-        _row(
-            ctx,
-            "obstacle_slowdown",
-            "extra time to pass one obstacle with leaders at v0",
-            "§2.2, §3",
-            slowdown,
-            unit="s",
-            verdict="info",
-            note=f"preset v0 = {fmt(p.v0, 'm/s')}: the split lasts about d_o + D + 2(r + c) + depth = "
-            f"{ctx.f(split_run)} of leader travel (D = {ctx.f(size)}); a wall-follower's detour "
-            f"round it is at most pi (D + 2(r + c)) long, {ctx.f(detour, 's')} at v_max. "
-            f"In 'regulated' mode v0 is set on line.",
-        ),
-        _row(
-            ctx,
-            "baseline_progress",
-            "progress speed of the complete-coverage baseline (upper bound)",
-            "§3",
-            base,
-            margin=base - bs.v_max / 6,
-            paper=bs.v_max / 6,
-            unit="m/s",
-            note=f"Rekleitis et al. (2004): N - 2 = {p.N - 2} interior robots with footprint w = "
-            f"{fmt(p.robot_diameter, 'm')} cover a strip of W = {fmt(p.width, 'm')}: at most "
-            f"v_max w (N - 2)/W = v_max/{ctx.f(speedup, '')} (v_max/"
-            f"{ctx.f((bs.W - bs.w) / (bs.w * (bs.N - 2)), '')} if the leaders' own footprint "
-            f"counts); the paper's v_max/6 includes turns.",
-        ),
-        _row(
-            ctx,
-            "speedup",
-            "speed-up over the baseline in free space (lower bound)",
-            "§3",
-            speedup,
-            paper=sp.Integer(6),
-            unit="x",
-            verdict="info",
-            note=f"leaders at v_max against at most v_max/{ctx.f(speedup, '')}; with the model's "
-            f"v = {fmt(p.v, 'm/s')} the leaders progress {ctx.f(bs.v / base, 'x')} faster.",
-        ),
-    ]
-
-
-#: The builders, in report order.
+#: The builders of this module, in report order (bounds_rows_time adds §2.6 and §3).
 ROW_BUILDERS = (
     _sensor_rows,
     _formation_rows,
@@ -584,7 +525,14 @@ ROW_BUILDERS = (
     _obstacle_rows,
     _nesting_rows,
     _dead_end_rows,
-    _time_rows,
 )
 
-__all__ = ["OPTIMUM_RTOL", "ROW_BUILDERS", "BoundRow", "RowContext", "RowVerdict", "fmt"]
+__all__ = [
+    "OPTIMUM_RTOL",
+    "ROW_BUILDERS",
+    "BoundRow",
+    "RowContext",
+    "RowVerdict",
+    "fmt",
+    "make_row",
+]

@@ -86,8 +86,16 @@ def symbol_values(
 
 
 def evaluate(expr: sp.Expr, values: dict[sp.Symbol, sp.Expr]) -> sp.Expr:
-    """``expr`` with every symbol replaced: an exact sympy number (or nan)."""
-    return sp.sympify(expr).subs(values)
+    """``expr`` with every symbol replaced: an exact sympy number (or nan).
+
+    A degenerate parameter set (e.g. N = 2, whose paper strip width is 0)
+    can make an expression undefined; that is nan, not an exception.
+    """
+    try:
+        value = sp.sympify(expr).subs(values)
+    except (ValueError, TypeError, ZeroDivisionError):
+        return sp.nan
+    return sp.nan if value.has(sp.zoo, sp.nan) else value
 
 
 def to_float(value: sp.Expr) -> float:
@@ -228,6 +236,9 @@ def sweep_plan(params: Params, field: tuple[float, float]) -> SweepPlan:
     """Strips, formation depths and transition displacements of a ``width x length`` field."""
     from covproof.formation import preferred_formation, slot_to_robot, to_world
 
+    if not params.width > 0:
+        # plan_strips needs a positive strip width (it would never reach the field's end)
+        raise ValueError(f"strip width {params.width!r} m: no strip plan")
     length = float(field[1])
     strips = plan_strips(params, make_layout((0.0, 0.0, float(field[0]), length)))
     forms = [preferred_formation(params, s.width) for s in strips]

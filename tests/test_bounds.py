@@ -48,6 +48,8 @@ def test_reference_values_are_pinned(reference: dict) -> None:
     assert reference["subgroup_size"].value == 5
     assert reference["subgroup_size"].margin == 2
     assert reference["projection_step"].value == pytest.approx(1.65, abs=1e-12)
+    assert reference["strip_end_coverage"].value == pytest.approx(13.2 / 9, abs=1e-12)
+    assert reference["strip_end_coverage"].margin == pytest.approx(1.7 - 13.2 / 9, abs=1e-12)
 
 
 def test_reference_boundary_cases_are_exact(reference: dict) -> None:
@@ -114,6 +116,8 @@ def test_naive_strip_width_violates_the_half_group_span(naive: dict) -> None:
         ({"projection_limit": 4}, "dead_end_projections", "violated"),
         ({"projection_limit": 5}, "dead_end_projections", "boundary"),
         ({"robot_diameter": 0.25}, "baseline_progress", "violated"),
+        ({"s_t": 1.4}, "strip_end_coverage", "violated"),
+        ({"s_t": 1.4, "zigzag": "keep-d"}, "strip_end_coverage", "violated"),
     ],
 )
 def test_verdicts_follow_the_margin(changes: dict, key: str, verdict: str) -> None:
@@ -337,3 +341,12 @@ def test_print_bounds_shows_every_row(reference: dict) -> None:
 def test_import_does_not_load_cvxpy() -> None:
     code = "import sys, covproof.bounds; assert 'cvxpy' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_degenerate_strip_gives_undefined_rows_not_a_crash() -> None:
+    # N = 2: the paper's strip width (N/2 - 1) d is 0; nothing divides by it silently
+    rows = rows_by_key(bounds_table(Params(N=2)))
+    assert math.isnan(rows["sweep_time"].value)
+    assert rows["subgroup_size"].verdict == "violated"
+    assert rows["dead_end_projections"].verdict == "violated"
+    json.dumps(bound_rows_to_json(rows.values()), allow_nan=False)

@@ -3,11 +3,13 @@
 The case descriptions are checked against the bounds table here without the
 engine. The free-space cases are checked against the engine's trace directly
 (link lengths and lateral spacings). The full check — every case through the
-property checkers — is slow and runs once ``covproof.engine`` and
-``covproof.properties.check_all`` exist.
+property checkers — is slow and opt-in: ``COVPROOF_CROSSCHECK=1 pytest -m slow
+tests/test_bounds_crosscheck.py``.
 """
 
 from __future__ import annotations
+
+import os
 
 import numpy as np
 import pytest
@@ -30,7 +32,7 @@ def test_cases_are_named_uniquely_and_build() -> None:
 
 
 @pytest.mark.parametrize(
-    "name", ["disc_overlap/s_t", "lateral_gap/s_t", "half_group_span/wedge", "d_below_s_r/d"]
+    "name", ["disc_overlap/s_t", "strip_end_coverage/s_t", "half_group_span/wedge", "d_below_s_r/d"]
 )
 def test_tight_cases_straddle_their_row(name: str) -> None:
     case = CASES[name]
@@ -107,19 +109,32 @@ def test_d_below_s_r_case_against_the_engine() -> None:
     assert link_out > case.params_outside.s_r
 
 
-def test_lateral_gap_case_against_the_engine() -> None:
-    case = CASES["lateral_gap/s_t"]
+def _corner_distance(trace) -> float:
+    """Largest distance from a field corner to the nearest robot trajectory."""
+    from shapely.geometry import LineString, Point
+
+    paths = [LineString(trace.positions[:, i]) for i in range(trace.positions.shape[1])]
+    minx, miny, maxx, maxy = trace.layout.bounds
+    corners = [Point(x, y) for x in (minx, maxx) for y in (miny, maxy)]
+    return max(min(path.distance(c) for path in paths) for c in corners)
+
+
+def test_strip_end_case_against_the_engine() -> None:
+    case = CASES["strip_end_coverage/s_t"]
     inside, outside = case.layouts()
-    _, lateral_in = _links(_simulate(case.params_inside, inside))
-    _, lateral_out = _links(_simulate(case.params_outside, outside))
-    assert lateral_in <= 2 * case.params_inside.s_t
-    assert lateral_out > 2 * case.params_outside.s_t
+    assert _corner_distance(_simulate(case.params_inside, inside)) <= case.params_inside.s_t
+    assert _corner_distance(_simulate(case.params_outside, outside)) > case.params_outside.s_t
+    # the same corner distance as the row's closed form
+    row = rows_by_key(bounds_table(Params(), solve=False))["strip_end_coverage"]
+    assert _corner_distance(_simulate(Params(), inside)) == pytest.approx(row.value, abs=1e-9)
 
 
 # --- every case through the property checkers ---------------------------------------------
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_crosscheck_with_the_property_checkers(name: str) -> None:
+    if os.environ.get("COVPROOF_CROSSCHECK") != "1":
+        pytest.skip("about a minute in all: set COVPROOF_CROSSCHECK=1 to run")
     engine = pytest.importorskip("covproof.engine")
     properties = pytest.importorskip("covproof.properties")
     check_all = getattr(properties, "check_all", None)
