@@ -256,8 +256,9 @@ def test_svg_unavailable_fails_before_simulating(
     reason="covproof.properties.check_all or covproof.cli.verify is not there yet",
 )
 def test_real_verify_on_figure7(capsys: pytest.CaptureFixture[str]) -> None:
-    from covproof.cli.verify import exit_status
     from covproof.properties import check_all
+
+    from covproof.cli.verify import exit_status
 
     code, out, _ = run_cli(["simulate", "--scenario", "figure7", "--verify"], capsys)
     expected = exit_status(list(check_all(simulate(Params(), figure7(Params())))))
@@ -318,3 +319,28 @@ def test_default_layout_is_used_without_arguments(
         np.asarray(default_layout(Params()).field.exterior.coords),
     )
     assert "default" in out
+
+
+# ---------------------------------------------------------------- docs/cli.md
+
+
+def test_cli_doc_covers_every_command_and_option() -> None:
+    # Arguments are named freely in the doc (PARAMS.toml for PARAMS_FILE); options exactly.
+    import importlib
+
+    import click
+
+    from covproof.cli import COMMANDS
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "cli.md").read_text(encoding="utf-8")
+    missing = []
+    for name, (module_name, _) in COMMANDS.items():
+        if f"## `covproof {name}`" not in text:
+            missing.append(f"section for {name}")
+        if importlib.util.find_spec(module_name) is None:
+            continue  # a command still being written; its section is checked above
+        command = importlib.import_module(module_name).command
+        for param in command.params:
+            if isinstance(param, click.Option):
+                missing += [f"{name} {opt}" for opt in param.opts if f"`{opt}" not in text]
+    assert not missing, f"docs/cli.md does not document: {missing}"

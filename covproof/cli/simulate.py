@@ -215,9 +215,9 @@ def command(
 
     LAYOUT.geojson is a GeoJSON FeatureCollection (one "field" rectangle and
     convex "obstacle" polygons); without it, --scenario NAME or the embedded
-    default 60 m x 100 m layout. Exit status: 0 the run finished (with
-    --verify: every property holds), 1 it ended stuck or at the time limit
-    (with --verify: a property is violated or undecided), 2 bad input.
+    default 60 m x 100 m layout. Exit status: 0 the run finished, 1 it ended
+    stuck or at the time limit, 2 bad input; with --verify, the exit status
+    of 'covproof verify' on the trace instead of 0/1.
     """
     # Everything that can fail on input fails here, before the simulation.
     params = load_params(params_file)
