@@ -15,13 +15,13 @@ Definitions (docs/properties.md):
   violate FRM.
 
 Deviation is convex in time on each sample interval (a maximum of norms of
-affine functions), so its minimum over an interval is found by ternary search;
-samples alone would only over-estimate it.
+affine functions), so its minimum over an interval is found by ternary search
+and the first instant within tolerance by bisection; samples alone would
+miss a restoration that happens between them.
 """
 
 from __future__ import annotations
 
-import itertools
 from typing import Any
 
 import numpy as np
@@ -60,37 +60,52 @@ def _deviation_at(
     return formation_deviation(positions_at(trace, t), offsets, robots)
 
 
-def _min_on_interval(
-    trace: Trace, a: float, b: float, offsets: np.ndarray, robots: np.ndarray
-) -> tuple[float, float]:
-    """Smallest deviation on [a, b] inside one sample interval (convex: ternary search)."""
-    lo, hi = a, b
-    for _ in range(60):
-        if hi - lo <= 1e-9 * max(1.0, abs(hi)):
-            break
+def _interval_minima(
+    trace: Trace, a: np.ndarray, b: np.ndarray, offsets: np.ndarray, robots: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest deviation on each [a_j, b_j] (inside one sample interval: convex, ternary search)."""
+    lo, hi = a.astype(float).copy(), b.astype(float).copy()
+    for _ in range(80):
         m1, m2 = lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0
-        d1, d2 = _deviation_at(trace, np.array([m1, m2]), offsets, robots)
-        if d1 <= d2:
-            hi = m2
-        else:
-            lo = m1
+        d1 = _deviation_at(trace, m1, offsets, robots)
+        d2 = _deviation_at(trace, m2, offsets, robots)
+        left = d1 <= d2
+        hi = np.where(left, m2, hi)
+        lo = np.where(left, lo, m1)
     t = 0.5 * (lo + hi)
-    return float(_deviation_at(trace, np.array([t]), offsets, robots)[0]), t
+    return _deviation_at(trace, t, offsets, robots), t
+
+
+def _first_within(
+    trace: Trace, a: float, b: float, tol: float, offsets: np.ndarray, robots: np.ndarray
+) -> float:
+    """First time in [a, b] with deviation <= tol, given dev(a) > tol >= dev(b) (bisection)."""
+    lo, hi = a, b
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if _deviation_at(trace, np.array([mid]), offsets, robots)[0] <= tol:
+            hi = mid
+        else:
+            lo = mid
+    return hi
 
 
 def restoration(
     trace: Trace, t_rejoin: float, robots: np.ndarray, phase: Phase, tol: float, distance: float
 ) -> dict[str, Any]:
-    """Judge one rejoin: when (and after how much travel) the formation is back within ``tol``."""
+    """Judge one rejoin: the first time the formation is back within ``tol``, and the travel until then."""
     offsets = formation_offsets_world(trace.params, phase.strip)
     heading = float(phase.strip.heading)
     times = trace.times
+
+    def travel_at(t: np.ndarray) -> np.ndarray:
+        return heading * (positions_at(trace, t)[:, robots, 1].mean(axis=1) - y0)
+
     y0 = float(positions_at(trace, t_rejoin)[robots, 1].mean())
-    # Candidate times: the rejoin, then the samples of the phase after it.
-    ts = np.concatenate(([t_rejoin], times[(times > t_rejoin) & (times <= phase.t1)]))
-    if ts[-1] < phase.t1:
-        ts = np.append(ts, phase.t1)
-    travel = heading * (positions_at(trace, ts)[:, robots, 1].mean(axis=1) - y0)
+    # Candidate times: the rejoin, the samples of the phase after it, the phase end.
+    ts = np.concatenate(([t_rejoin], times[(times > t_rejoin) & (times < phase.t1)], [phase.t1]))
+    ts = ts[ts <= phase.t1]
+    travel = travel_at(ts)
     beyond = np.flatnonzero(travel >= distance)
     complete = len(beyond) > 0
     if complete:
@@ -98,44 +113,38 @@ def restoration(
         j = int(beyond[0])
         if j > 0:
             f = (distance - travel[j - 1]) / (travel[j] - travel[j - 1])
-            t_end = float(ts[j - 1] + f * (ts[j] - ts[j - 1]))
-            ts = np.append(ts[:j], t_end)
+            ts = np.append(ts[:j], ts[j - 1] + f * (ts[j] - ts[j - 1]))
         else:
             ts = ts[:1]
-        travel = heading * (positions_at(trace, ts)[:, robots, 1].mean(axis=1) - y0)
     dev = _deviation_at(trace, ts, offsets, robots)
-    ok = np.flatnonzero(dev <= tol)
-    if len(ok) == 0 and len(ts) > 1:
-        # Samples over-estimate a convex minimum: search each interval.
-        best = [
-            _min_on_interval(trace, float(a), float(b), offsets, robots)
-            for a, b in itertools.pairwise(ts)
-        ]
-        m = int(np.argmin([d for d, _ in best]))
-        if best[m][0] <= tol:
-            t_ok = best[m][1]
-            tr_ok = heading * (float(positions_at(trace, t_ok)[robots, 1].mean()) - y0)
-            return {
-                "t_rejoin": t_rejoin,
-                "restored": True,
-                "t_restored": t_ok,
-                "travel": tr_ok,
-                "deviation": best[m][0],
-                "judged": True,
-            }
-        worst_dev, t_best = best[m]
-    elif len(ok):
-        k = int(ok[0])
+    first: float | None = None
+    if dev[0] <= tol:
+        first = float(ts[0])
+    elif len(ts) > 1:
+        # Deviation is convex on each interval: the first crossing is either
+        # into a sample that is within tolerance or down to an interior minimum.
+        a, b = ts[:-1], ts[1:]
+        mins, at = _interval_minima(trace, a, b, offsets, robots)
+        good = (dev[1:] <= tol) | (mins <= tol)
+        if good.any():
+            j = int(np.argmax(good))
+            end = float(b[j]) if dev[j + 1] <= tol and not mins[j] <= tol else float(at[j])
+            end = min(end, float(b[j]))
+            first = _first_within(trace, float(a[j]), end, tol, offsets, robots)
+        best = int(np.argmin(mins))
+        worst_dev, t_best = float(mins[best]), float(at[best])
+    else:
+        worst_dev, t_best = float(dev[0]), float(ts[0])
+    if first is not None:
+        d = float(_deviation_at(trace, np.array([first]), offsets, robots)[0])
         return {
             "t_rejoin": t_rejoin,
             "restored": True,
-            "t_restored": float(ts[k]),
-            "travel": float(travel[k]),
-            "deviation": float(dev[k]),
+            "t_restored": first,
+            "travel": float(travel_at(np.array([first]))[0]),
+            "deviation": d,
             "judged": True,
         }
-    else:
-        worst_dev, t_best = float(dev[0]), float(ts[0])
     return {
         "t_rejoin": t_rejoin,
         "restored": False,

@@ -1,0 +1,94 @@
+"""FRM: the preferred formation is restored after each obstacle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from covproof.properties import check_frm
+from tracekit import event, make_trace, marching_formation
+
+from covproof.params import Params
+
+P = Params()  # N = 10, d = s_r = 3.3: tolerance 0.33 m, distance 6.6 m
+
+
+def formation_trace(
+    displace: np.ndarray | None = None, rejoin_at: float = 20.0, samples: int = 201
+):
+    times, pos, layout, strip = marching_formation(P, 60.0, samples=samples)
+    if displace is not None:
+        pos = pos.copy()
+        pos[:, 5, 0] += displace(times)
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10.0, "split", (4, 5), group=[0, 9]),
+        event(rejoin_at, "rejoin", (4, 5), group=[0, 9]),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    return make_trace(pos, times, params=P, layout=layout, events=events, strips=(strip,)), times
+
+
+def test_formation_in_place_at_the_rejoin_holds_with_full_margin() -> None:
+    trace, _ = formation_trace()
+    v = check_frm(trace)
+    assert v.verdict == "holds"
+    assert v.margin == pytest.approx(2 * P.s_r, abs=1e-9)
+
+
+def test_restored_after_some_travel_margin_is_the_distance_left() -> None:
+    # Robot 5 is 1.5 m off at the rejoin (t = 20) and closes the gap at 0.25 m/s
+    # (the group advances 0.5 m/s): the deviation 0.9 * offset falls to 0.33 m
+    # when the offset is 0.3667 m, at t = 24.533 s, after 2.2667 m of travel.
+    def offset(t: np.ndarray) -> np.ndarray:
+        return np.clip(1.5 - 0.25 * (t - 20.0), 0.0, 1.5)
+
+    trace, _ = formation_trace(offset, samples=1201)
+    v = check_frm(trace)
+    assert v.verdict == "holds"
+    t_ok = 20.0 + (1.5 - 0.33 / 0.9) / 0.25
+    assert v.margin == pytest.approx(6.6 - 0.5 * (t_ok - 20.0), abs=1e-6)
+
+
+def test_not_restored_within_the_distance_is_violated() -> None:
+    trace, _ = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
+    v = check_frm(trace)
+    assert v.verdict == "violated"
+    assert v.witness["t_rejoin"] == pytest.approx(20.0)
+    # Deviation of one robot displaced by 1 m among 10: 0.9 m.
+    assert v.witness["deviation"] == pytest.approx(0.9, abs=1e-9)
+    assert v.witness["bound"] == pytest.approx(0.33)
+
+
+def test_restoration_is_found_between_samples() -> None:
+    # Samples at t = 0, 20, 21, 26, 40, ...: robot 5 is 1 m off at 20 and 21
+    # and -1 m off at 26, so every sample shows deviation 0.9 m > 0.33 m, but
+    # in between it passes through the formation: back within 0.33 m (offset
+    # 0.3667 m) at t = 21 + (1 - 0.3667) / 0.4 = 22.583 s.
+    times, pos, layout, strip = marching_formation(P, 60.0, samples=201)
+    pick = [0.0, 20.0, 21.0, 26.0, 40.0, 60.0, float(times[-1])]
+    sel = np.array([int(np.argmin(abs(times - t))) for t in pick])
+    t_s = np.array(pick)
+    base = pos[sel] - np.array([0.0, 1.0]) * (times[sel] - t_s)[:, None, None] * P.v
+    base[:, 5, 0] += np.interp(t_s, [0, 20.0, 21.0, 26.0, 1e9], [0.0, 1.0, 1.0, -1.0, -1.0])
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10, "split", (4, 5), group=[0, 9]),
+        event(20, "rejoin", (4, 5), group=[0, 9]),
+        event(t_s[-1], "finish", everyone),
+    ]
+    trace = make_trace(base, t_s, params=P, layout=layout, events=events, strips=(strip,))
+    v = check_frm(trace)
+    assert v.verdict == "holds"
+    t_ok = 21.0 + (1.0 - 0.33 / 0.9) / 0.4
+    assert v.details["rejoins"][0]["t_restored"] == pytest.approx(t_ok, abs=1e-6)
+    assert v.margin == pytest.approx(6.6 - P.v * (t_ok - 20.0), abs=1e-6)
+
+
+def test_no_obstacle_means_nothing_to_restore() -> None:
+    times, pos, layout, strip = marching_formation(P, 60.0)
+    v = check_frm(make_trace(pos, times, params=P, layout=layout, strips=(strip,)))
+    assert v.verdict == "holds"
+    assert v.margin is None

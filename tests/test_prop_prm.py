@@ -1,0 +1,116 @@
+"""PRM: the paper's preconditions, itemised with holds / boundary / violated."""
+
+from __future__ import annotations
+
+import pytest
+from covproof.properties import check_prm
+from covproof.properties.preconditions import obstacle_diameter
+from tracekit import event, make_trace, straight
+
+from covproof.params import Params
+from covproof.scenarios import regular_polygon
+
+
+def still_trace(params: Params, obstacles=(), field=(0.0, 0.0, 40.0, 40.0), events=None):
+    import numpy as np
+
+    n = params.N
+    pos = np.stack([straight((1.0 + i, 1.0), (1.0 + i, 2.0), 2) for i in range(n)], axis=1)
+    return make_trace(pos, params=params, field=field, obstacles=list(obstacles), events=events)
+
+
+def items_by_name(v):
+    return {it["name"]: it for it in v.details["items"]}
+
+
+def test_reference_setting_holds_with_d_equal_s_r_as_boundary() -> None:
+    v = check_prm(still_trace(Params()))
+    assert v.verdict == "holds"
+    assert v.margin == 0.0
+    assert "d = s_r = 3.3: boundary case of d < s_r (§2.1); §3 uses it" in v.message
+    items = items_by_name(v)
+    assert items["d < s_r"]["status"] == "boundary"
+    assert items["s_t < s_r"]["status"] == "holds"
+    assert items["s_t < s_r"]["margin"] == pytest.approx(1.6)
+    assert items["d < 2 s_t"]["margin"] == pytest.approx(0.1)
+    # W = (N/2 - 1) d exactly is allowed by the closed bound, not a boundary case.
+    assert items["strip width <= (N/2 - 1) d"]["status"] == "holds"
+
+
+def test_d_inside_s_r_has_a_positive_margin() -> None:
+    v = check_prm(still_trace(Params(d=3.0)))
+    assert v.verdict == "holds"
+    assert items_by_name(v)["d < s_r"]["margin"] == pytest.approx(0.3)
+    assert "boundary" not in v.message or "d < s_r" not in v.message
+
+
+def test_sensor_ranges_outside_1_are_violated() -> None:
+    v = check_prm(still_trace(Params(s_t=3.5)))
+    assert v.verdict == "violated"
+    assert v.witness["item"] == "s_t < s_r"
+    assert v.witness["value"] == pytest.approx(3.5)
+    assert v.witness["bound"] == pytest.approx(3.3)
+    v = check_prm(still_trace(Params(s_t=1.6)))
+    assert v.verdict == "violated"
+    assert v.witness["item"] == "s_t > s_r / 2"
+
+
+def test_d_beyond_s_r_is_violated() -> None:
+    v = check_prm(still_trace(Params(d=3.4, s_t=1.8)))
+    assert v.verdict == "violated"
+    assert items_by_name(v)["d < s_r"]["status"] == "violated"
+
+
+def test_obstacle_diameter_is_the_largest_vertex_distance() -> None:
+    square = [(10.0, 10.0), (14.0, 10.0), (14.0, 14.0), (10.0, 14.0)]
+    from shapely.geometry import Polygon
+
+    assert obstacle_diameter(Polygon(square)) == pytest.approx(4.0 * 2**0.5)
+    # (N/2 - 3) d = 6.6: a 6.6 m octagon is at the (closed) bound, a 7 m one beyond.
+    ok = check_prm(still_trace(Params(), [regular_polygon(20, 20, 3.3, 8)]))
+    assert (
+        items_by_name(ok)[next(n for n in items_by_name(ok) if n.startswith("obstacle diameter"))][
+            "status"
+        ]
+        == "holds"
+    )
+    big = check_prm(still_trace(Params(), [regular_polygon(20, 20, 3.5, 8)]))
+    assert big.verdict == "violated"
+    assert big.witness["value"] == pytest.approx(7.0)
+    assert big.witness["bound"] == pytest.approx(6.6)
+
+
+def test_too_few_robots_for_subgroups_of_three() -> None:
+    v = check_prm(still_trace(Params(N=4)))
+    assert v.verdict == "violated"
+    assert items_by_name(v)["subgroup size N/2 >= 3"]["status"] == "violated"
+
+
+def test_splits_into_small_subgroups_are_violated() -> None:
+    p = Params(N=10)
+    events = [
+        event(0, "start", range(10), strip=0),
+        event(1, "split", (4, 5), group=[0, 9]),
+        event(1.5, "split", (1, 2), group=[0, 4]),
+        event(2, "finish", range(10)),
+    ]
+    v = check_prm(still_trace(p, events=events))
+    assert v.verdict == "violated"
+    it = items_by_name(v)["every subgroup formed has >= 3 robots"]
+    assert it["value"] == 2.0
+
+
+def test_touching_obstacles_are_not_disjoint() -> None:
+    # The layout loader refuses touching obstacles, so build the trace's layout directly.
+    from shapely.geometry import Polygon, box
+
+    from covproof.layout import Layout
+
+    a = Polygon([(10, 10), (12, 10), (12, 12), (10, 12)])
+    b = Polygon([(12, 10), (14, 10), (14, 12), (12, 12)])
+    layout = Layout(box(0, 0, 40, 40), (a, b))
+    trace = still_trace(Params())
+    trace = make_trace(trace.positions, trace.times, params=trace.params, layout=layout)
+    v = check_prm(trace)
+    assert v.verdict == "violated"
+    assert items_by_name(v)["obstacles disjoint (closest: 0 and 1)"]["status"] == "violated"

@@ -1,0 +1,144 @@
+"""STK: progress, termination, bounded dead-end projections."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from covproof.properties import check_stk
+from covproof.properties.progress import progress_window
+from tracekit import event, make_trace
+
+from covproof.params import Params
+
+P = Params(N=2)  # d = 3.3, v = 0.5: window 66 s
+
+
+def marching(speed: float = 0.5, duration: float = 200.0, samples: int = 41) -> np.ndarray:
+    times = np.linspace(0.0, duration, samples)
+    a = np.column_stack([np.zeros(samples), speed * times])
+    return times, np.stack([a, a + [3.0, 0.0]], axis=1)
+
+
+def test_steady_march_holds_with_window_progress_as_margin() -> None:
+    times, pos = marching()
+    v = check_stk(make_trace(pos, times, params=P))
+    assert progress_window(make_trace(pos, times, params=P)) == pytest.approx(66.0)
+    assert v.verdict == "holds"
+    assert v.margin == pytest.approx(0.5 * 66.0, rel=1e-9)
+
+
+def test_time_limit_is_violated() -> None:
+    times, pos = marching()
+    events = [event(0, "start", (0, 1), strip=0), event(200, "time_limit", (0, 1), limit=200.0)]
+    v = check_stk(make_trace(pos, times, params=P, events=events))
+    assert v.verdict == "violated"
+    assert v.witness["event"] == "time_limit"
+    assert v.witness["time"] == pytest.approx(200.0)
+
+
+def test_a_trace_without_finish_did_not_terminate() -> None:
+    times, pos = marching()
+    v = check_stk(make_trace(pos, times, params=P, finish=False))
+    assert v.verdict == "violated"
+    assert v.witness["reason"] == "no finish"
+
+
+def test_a_robot_that_stops_for_longer_than_the_window_is_stuck() -> None:
+    times, pos = marching(samples=201)
+    # Robot 1 stops between t = 50 and t = 130 (80 s > 66 s), then catches up.
+    stop = (times >= 50) & (times <= 130)
+    pos[stop, 1, 1] = 25.0
+    v = check_stk(make_trace(pos, times, params=P))
+    assert v.verdict == "violated"
+    assert v.witness["robots"] == [1]
+    assert v.witness["reason"] == "no progress"
+    lo, hi = v.witness["window"]
+    assert lo >= 50.0 - 1e-9 and hi <= 130.0 + 1e-9
+    assert v.witness["progress"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_pause_shorter_than_the_window_is_progress() -> None:
+    times, pos = marching(samples=201)
+    stop = (times >= 50) & (times <= 100)  # 50 s < 66 s
+    pos[stop, 1, 1] = 25.0
+    v = check_stk(make_trace(pos, times, params=P))
+    assert v.verdict == "holds"
+    assert v.margin == pytest.approx(0.5 * 16.0, abs=1e-6)
+
+
+def test_transitions_are_not_judged_for_progress() -> None:
+    times, pos = marching(samples=201)
+    stop = (times >= 50) & (times <= 150)
+    pos[stop, :, 1] = 25.0
+    events = [
+        event(0, "start", (0, 1), strip=0),
+        event(50, "strip_end", (0, 1), strip=0),
+        event(50, "transition_start", (0, 1), strip=1),
+        event(150, "transition_end", (0, 1), strip=1, heading=1),
+        event(200, "strip_end", (0, 1), strip=1),
+        event(200, "finish", (0, 1)),
+    ]
+    from covproof.trace import Strip
+
+    strips = (Strip(0, -1.0, 4.0, 1), Strip(1, -1.0, 4.0, 1))
+    v = check_stk(make_trace(pos, times, params=P, events=events, strips=strips))
+    assert v.verdict == "holds"
+
+
+def test_projections_beyond_the_limit_are_violated() -> None:
+    times, pos = marching()
+    events = [event(0, "start", (0, 1), strip=0)]
+    events += [
+        event(10 + k, "boundary_projection", (0,), offset=0.4 * (k + 1), count=k + 1)
+        for k in range(P.projection_limit + 1)
+    ]
+    events += [event(200, "strip_end", (0, 1), strip=0), event(200, "finish", (0, 1))]
+    v = check_stk(make_trace(pos, times, params=P, events=events))
+    assert v.verdict == "violated"
+    assert v.witness["reason"] == "projection limit"
+    assert v.witness["count"] == P.projection_limit + 1
+
+
+def test_projections_beyond_what_the_protrusion_needs_are_violated() -> None:
+    p = Params(N=10)
+    times = np.linspace(0, 200, 41)
+    xs = np.linspace(0.0, 13.2, 10)
+    pos = np.stack([np.column_stack([np.full_like(times, x), 0.5 * times]) for x in xs], axis=1)
+    # An obstacle protruding 0.5 m past the right boundary x = 13.2: one step of
+    # (N/2 - 1) d / 8 = 1.65 m covers 0.5 + 0.3 + 0.15.
+    tri = [(12.0, 40.0), (13.7, 42.0), (12.2, 44.0)]
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(60, "dead_end", (9,), obstacle=0),
+        event(61, "boundary_projection", (9,), offset=1.65, count=1),
+        event(62, "boundary_projection", (9,), offset=3.3, count=2),
+        event(200, "strip_end", everyone, strip=0),
+        event(200, "finish", everyone),
+    ]
+    from covproof.trace import Strip
+
+    world = {
+        "params": p,
+        "field": (0, 0, 26.4, 110),
+        "obstacles": [tri],
+        "strips": (Strip(0, 0.0, 13.2, 1),),
+    }
+    v = check_stk(make_trace(pos, times, events=events, **world))
+    assert v.verdict == "violated"
+    assert v.witness["reason"] == "projections beyond need"
+    assert v.witness["bound"] == 1
+    ok = events[:3] + events[4:]
+    assert check_stk(make_trace(pos, times, events=ok, **world)).verdict == "holds"
+
+
+def test_backwards_motion_is_not_progress() -> None:
+    times = np.linspace(0, 100, 21)
+    y = np.where(times < 50, 0.5 * times, 25 - 0.5 * (times - 50))
+    a = np.column_stack([np.zeros_like(times), y])
+    pos = np.stack([a, a + [3.0, 0.0]], axis=1)
+    v = check_stk(make_trace(pos, times, params=P))
+    assert v.verdict == "violated"
+    assert v.witness["progress"] < 0
+    # Worst window [34, 100]: from y = 17 back to y = 0.
+    assert v.margin == pytest.approx(-17.0, abs=1e-9)
