@@ -104,6 +104,8 @@ def plan_strips(params: Params, layout: Layout) -> tuple[Strip, ...]:
     """
     minx, _, maxx, _ = layout.bounds
     width = params.width
+    if width <= 0.0:
+        raise ValueError(f"strip width must be positive, got {width}")
     edges = [minx]
     while maxx - edges[-1] > width + 1e-9:
         edges.append(minx + len(edges) * width)  # multiply, don't accumulate rounding

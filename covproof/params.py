@@ -204,6 +204,13 @@ def params_from_mapping(data: dict[str, Any], source: str = "<mapping>") -> Para
             field="N",
             fix="set N >= 2",
         )
+    if params.width <= 0.0:
+        raise InputError(
+            source,
+            f"the strip width (N/2 - 1) d = {params.width:g} m for N = {params.N}: nothing to sweep",
+            field="strip_width",
+            fix="set strip_width > 0 or N >= 3",
+        )
     return params
 
 
