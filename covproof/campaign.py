@@ -45,12 +45,14 @@ DEFAULT_EXAMPLES = 120
 DEFAULT_SHRINK_BUDGET = 80
 
 
-def evaluate_layout(params: Params, layout: Layout) -> tuple[Verdict, ...]:
-    """The default evaluator: simulate the layout and check every property."""
+def evaluate_layout(
+    params: Params, layout: Layout, codes: tuple[str, ...] = CODES
+) -> tuple[Verdict, ...]:
+    """The default evaluator: simulate the layout and check the properties ``codes`` (all by default)."""
     from covproof.engine import simulate
     from covproof.properties import check_all
 
-    return tuple(check_all(simulate(params, layout)))
+    return tuple(check_all(simulate(params, layout), codes=codes))
 
 
 def check_preconditions(params: Params) -> Verdict | None:
@@ -264,6 +266,7 @@ def run_campaign(
     executor: Executor | None = None,
     on_progress: Callable[[int, int], None] | None = None,
     on_note: Callable[[str], None] | None = None,
+    close_executor: bool = False,
 ) -> CampaignResult:
     """Search, stop at the first failure in index order, shrink it on the driver.
 
@@ -278,6 +281,9 @@ def run_campaign(
         Called with ``(examples done, total)`` as results arrive in order.
     on_note
         Called with one line for each noteworthy event (worker death, shrinking).
+    close_executor
+        Close a given ``executor`` after the search, before shrinking (the
+        workers are idle by then).
 
     Returns
     -------
@@ -294,7 +300,7 @@ def run_campaign(
     try:
         tally, failing, deaths = _search(campaign, spec, ex, on_progress, note)
     finally:
-        if own:
+        if own or close_executor:
             ex.close()
     search_seconds = time.perf_counter() - t0
     counterexample = None

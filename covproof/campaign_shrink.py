@@ -19,7 +19,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Callable
 
-from covproof.campaign import Counterexample
+from covproof.campaign import Counterexample, evaluate_layout
 from covproof.campaign_exec import (
     ExampleResult,
     SearchSpec,
@@ -43,7 +43,12 @@ def layout_key(layout: Layout) -> tuple[tuple[float, ...], ...]:
 def fails_with(spec: SearchSpec, code: str, layout: Layout) -> tuple[bool, str]:
     """Whether ``layout`` fails ``code`` (``"ERR"``: the evaluator raises), and the message."""
     try:
-        outcomes = summarize(tuple(spec.evaluator(spec.params, layout)))
+        if spec.evaluator is evaluate_layout and code != "ERR":
+            # Only the property being shrunk: the others cannot change the answer.
+            verdicts = evaluate_layout(spec.params, layout, codes=(code,))
+        else:
+            verdicts = spec.evaluator(spec.params, layout)
+        outcomes = summarize(tuple(verdicts))
     except Exception as exc:
         return code == "ERR", f"{type(exc).__name__}: {exc}"
     for o in outcomes:

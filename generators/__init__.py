@@ -22,7 +22,15 @@ from covproof.generators.layouts import (
 )
 from covproof.generators.params import parameter_sets
 from covproof.generators.scenarios import FIGURE_SCENARIOS, scenario_layouts
-from covproof.generators.shapes import KINDS, ShapeSpec, convex_obstacles, make_shape, shape_specs
+from covproof.generators.shapes import (
+    KINDS,
+    ShapeSpec,
+    bounded_integers,
+    centred_integers,
+    convex_obstacles,
+    make_shape,
+    shape_specs,
+)
 
 __all__ = [
     "FIGURE_SCENARIOS",
@@ -30,6 +38,8 @@ __all__ = [
     "LayoutOptions",
     "ObstacleSpec",
     "ShapeSpec",
+    "bounded_integers",
+    "centred_integers",
     "convex_obstacles",
     "fields",
     "layouts",

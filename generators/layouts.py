@@ -23,7 +23,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from covproof.generators.shapes import KINDS, ShapeSpec, make_shape, shape_specs
+from covproof.generators.shapes import (
+    KINDS,
+    ShapeSpec,
+    bounded_integers,
+    centred_integers,
+    make_shape,
+    shape_specs,
+)
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
@@ -120,8 +127,8 @@ def obstacle_specs(kinds: tuple[str, ...] = KINDS) -> st.SearchStrategy[Obstacle
         shape=shape_specs(kinds),
         size=st.integers(0, _STEPS),
         mode=st.sampled_from(MODES),
-        px=st.integers(-_STEPS // 2, _STEPS // 2),
-        py=st.integers(-_STEPS // 2, _STEPS // 2),
+        px=centred_integers(_STEPS // 2),
+        py=centred_integers(_STEPS // 2),
     )
 
 
@@ -133,7 +140,7 @@ def fields(
     Shrinks towards one strip and the shortest length.
     """
     width = params.width
-    return st.tuples(st.integers(*strips), st.integers(*length)).map(
+    return st.tuples(bounded_integers(*strips), bounded_integers(*length)).map(
         lambda kl: (0.0, 0.0, kl[0] * width, float(kl[1]))
     )
 

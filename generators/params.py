@@ -7,6 +7,7 @@ by as little, as the failure allows.
 
 from __future__ import annotations
 
+from covproof.generators.shapes import centred_integers
 from hypothesis import strategies as st
 
 from covproof.params import Params
@@ -47,7 +48,7 @@ def parameter_sets(
     """
     if not 0.0 < rel_step * max_steps < 1.0:
         raise ValueError("rel_step * max_steps must be in (0, 1) so every value stays positive")
-    steps = st.integers(-max_steps, max_steps)
+    steps = centred_integers(max_steps)
     n_step = st.sampled_from((0, -2, 2)) if vary_n else st.just(0)
     width_mode = st.sampled_from(("paper", "naive", "scaled")) if vary_width else st.just("paper")
 

@@ -80,7 +80,9 @@ def make_shape(spec: ShapeSpec, center: tuple[float, float], radius: float) -> P
     # Per-vertex values in 0-40 from the jitter seed by a multiplicative hash:
     # deterministic, and no random module inside a strategy.
     k = np.arange(1, n + 1, dtype=np.uint64)
-    mixed = (np.uint64(spec.jitter) * np.uint64(2654435761) + k * np.uint64(40503)) % np.uint64(65521)
+    mixed = (np.uint64(spec.jitter) * np.uint64(2654435761) + k * np.uint64(40503)) % np.uint64(
+        65521
+    )
     jitter = (mixed % np.uint64(41)).astype(float) if spec.jitter else np.zeros(n)
     if spec.kind == "regular":
         radii = radius * (1.0 - jitter / 100.0)
@@ -117,6 +119,25 @@ def make_shape(spec: ShapeSpec, center: tuple[float, float], radius: float) -> P
     return hull
 
 
+def bounded_integers(lo: int, hi: int) -> st.SearchStrategy[int]:
+    """Integers in ``[lo, hi]`` drawn from ``[0, hi - lo]``; shrink towards ``lo``.
+
+    Why not ``st.integers(lo, hi)``: the campaign feeds bytes through
+    ``fuzz_one_input``, and hypothesis' byte-string provider (6.155) draws
+    ``bits(hi - lo)`` without adding ``lo`` and rejects what falls outside, so
+    ``st.integers(3, 10)`` never yields 8, 9 or 10 there. From 0 it is uniform.
+    """
+    return st.integers(0, hi - lo).map(lambda k: lo + k)
+
+
+def centred_integers(half: int) -> st.SearchStrategy[int]:
+    """Integers in ``[-half, half]`` that shrink towards 0 (0, 1, -1, 2, -2, ...).
+
+    Drawn from ``[0, 2 half]`` for the reason given in :func:`bounded_integers`.
+    """
+    return st.integers(0, 2 * half).map(lambda k: (k + 1) // 2 if k % 2 else -(k // 2))
+
+
 def shape_specs(kinds: tuple[str, ...] = KINDS) -> st.SearchStrategy[ShapeSpec]:
     """Strategy for :class:`ShapeSpec`; shrinks to a regular triangle, unrotated.
 
@@ -131,7 +152,7 @@ def shape_specs(kinds: tuple[str, ...] = KINDS) -> st.SearchStrategy[ShapeSpec]:
     return st.builds(
         ShapeSpec,
         kind=st.sampled_from(kinds),
-        sides=st.integers(3, 10),
+        sides=bounded_integers(3, 10),
         rotation=st.integers(0, 359),
         jitter=st.integers(0, 1000),
         aspect=st.integers(0, 100),

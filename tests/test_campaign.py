@@ -245,3 +245,13 @@ def test_profiles_come_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> 
     monkeypatch.setenv(PROFILE_ENV, "bogus")
     with pytest.raises(ValueError, match="fast, deep"):
         current_profile()
+
+
+def test_example_bytes_reach_every_kind_of_field_and_placement() -> None:
+    decode = layout_decoder(P, fake_campaign().spec().options)
+    drawn = [decode(example_buffer(0, i)) for i in range(120)]
+    assert {round(lay.bounds[2] / P.width) for lay in drawn} == {1, 2}
+    assert min(lay.bounds[3] for lay in drawn) <= 32 and max(lay.bounds[3] for lay in drawn) >= 48
+    xs = [ob.centroid.x / lay.bounds[2] for lay in drawn for ob in lay.obstacles]
+    assert min(xs) < 0.2 and max(xs) > 0.8
+    assert {len(lay.obstacles) for lay in drawn} == {0, 1, 2, 3, 4}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import random
 import subprocess
 import sys
 
@@ -14,6 +15,8 @@ from covproof.generators import (
     KINDS,
     LayoutOptions,
     ShapeSpec,
+    bounded_integers,
+    centred_integers,
     convex_obstacles,
     layouts,
     make_shape,
@@ -209,3 +212,22 @@ def test_import_covproof_does_not_import_hypothesis() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout
     assert out.strip() == "False"
+
+
+def test_integer_draws_reach_their_whole_range_from_fuzzed_bytes() -> None:
+    # The campaign feeds bytes through fuzz_one_input; hypothesis' byte-string
+    # provider would never yield 8-10 from st.integers(3, 10).
+    seen: set[tuple[int, int]] = set()
+
+    @settings(database=None)
+    @given(bounded_integers(3, 10), centred_integers(5))
+    def probe(a: int, b: int) -> None:
+        seen.add((a, b))
+
+    for i in range(400):
+        probe.hypothesis.fuzz_one_input(random.Random(i).randbytes(64))
+    assert {a for a, _ in seen} == set(range(3, 11))
+    assert {b for _, b in seen} == set(range(-5, 6))
+    assert find(centred_integers(5), lambda x: True, settings=FIND) == 0
+    assert find(centred_integers(5), lambda x: x < -2, settings=FIND) == -3
+    assert find(bounded_integers(3, 10), lambda x: x > 5, settings=FIND) == 6

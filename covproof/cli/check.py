@@ -257,6 +257,7 @@ def command(
                 executor=executor,
                 on_progress=lambda done, _total: progress.update(task, completed=done),
                 on_note=lambda line: progress.console.print(f"[dim]{line}[/dim]"),
+                close_executor=True,
             )
     finally:
         executor.close()
