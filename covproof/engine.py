@@ -21,8 +21,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from covproof.controller import (
     BACKWARD_SLOPE,
@@ -75,6 +73,25 @@ def simulate(params: Params, layout: Layout, *, jump: bool = True) -> Trace:
         every control period everywhere (same model; for benchmarks).
     """
     return Engine(params, layout, jump=jump).run()
+
+
+def components(adjacency: np.ndarray) -> list[np.ndarray]:
+    """Connected components of a small symmetric boolean adjacency matrix."""
+    n = len(adjacency)
+    label = np.full(n, -1)
+    out = []
+    for start in range(n):
+        if label[start] >= 0:
+            continue
+        frontier = np.zeros(n, dtype=bool)
+        frontier[start] = True
+        seen = frontier.copy()
+        while frontier.any():
+            frontier = adjacency[frontier].any(axis=0) & ~seen
+            seen |= frontier
+        label[seen] = len(out)
+        out.append(np.nonzero(seen)[0])
+    return out
 
 
 class Engine:
@@ -184,18 +201,19 @@ class Engine:
         """Jump over steady formation motion to the next event, if steady now."""
         p = self.p
         n = p.N
-        if any(k.splits for k in self.know) or (self.wall >= 0).any():
+        if any(k.active for k in self.know) or (self.wall >= 0).any():
             return False
         if any(st.mode != "line" or st.line_x != st.base_x for st in self.leaders.values()):
             return False
-        ref = self.pos[0] - self.offsets[0]
+        ref = (self.pos - self.offsets).mean(axis=0)
         if np.abs(self.pos - (ref + self.offsets)).max() > STEADY_TOL:
             return False
+        ref[0] = 0.0  # the template's lateral place is fixed by the boundaries
         dist, _ = self.world.nearest(self.pos)
         reach = p.s_r + 0.05
         if (dist <= reach).any():
             return False
-        to_end = self.cap[0] - self.pos[0, 1]
+        to_end = self.cap[0] - (ref[1] + self.offsets[0, 1])
         travel = min(to_end, self.world.first_approach(self.pos, to_end, reach))
         if travel <= 2 * p.v * p.dt:
             return False
@@ -234,9 +252,7 @@ class Engine:
         self.info_pos[idx, idx] = self.pos
         self.info_t[idx, idx] = self.t
         if self.p.communication == "relay":
-            _, labels = connected_components(csr_matrix(seen), directed=False)
-            groups = [np.nonzero(labels == g)[0] for g in np.unique(labels)]
-            for members in groups:
+            for members in components(seen):
                 self._merge(members, members)
         else:
             before_know = list(self.know)
@@ -489,13 +505,13 @@ class Engine:
                     if lost[k]
                     else ""
                 )
-                ob = (
-                    int(d_ob[k])
-                    if unreachable[k]
-                    else int(b_ob[k])
-                    if blocked[k]
-                    else self.los_obstacle(s, tg.followed[k])
-                )
+                ob = -1
+                if unreachable[k]:
+                    ob = int(d_ob[k])
+                elif blocked[k]:
+                    ob = int(b_ob[k])
+                elif lost[k] and self.wall[s] < 0:
+                    ob = self.los_obstacle(s, tg.followed[k])
                 moves[s] = self.follower_move(
                     s,
                     structure,
@@ -665,7 +681,7 @@ class Engine:
                 ahead = (self.pos[s, 1] - self.offsets[s, 1]) - (
                     self.info_pos[s, other, 1] - self.offsets[other, 1]
                 )
-                v_lead = min(v_lead, p.v * float(np.clip(1.0 - (ahead - 0.02) / 0.5, 0.0, 1.0)))
+                v_lead = min(v_lead, p.v * float(np.clip(1.0 - ahead / 0.5, 0.0, 1.0)))
             v_lead = max(0.0, min(v_lead, (self.cap[s] - self.pos[s, 1]) / p.dt))
             moves[s] = self.leader_move(s, st, v_lead)
 
