@@ -72,6 +72,9 @@ DEFAULT_STEPS: tuple[Step, ...] = (
 #: GEOS buffer error allowance, relative to the radius (0.17 mm for s_t = 1.7 m).
 GEOS_ALLOWANCE = 1e-4
 
+#: Probe passes are skipped when more than this fraction of free space is left.
+PROBE_SKIP = 0.01
+
 #: A witness must exceed the radius by this much (relative), beyond rounding.
 WITNESS_RTOL = 1e-9
 
@@ -209,20 +212,23 @@ def certify_coverage(
         return CoverageResult(
             "holds", radius, radius - used_radius, 1.0, free_area, passes=tuple(passes)
         )
-    oracle = DistanceOracle(pos, chords)
+    oracle: DistanceOracle | None = None
     witnesses = _WitnessBook()
     pieces = _pieces(left)
-    witnesses.search(pieces, oracle, free_space, radius, thorough=first.slack == 0.0)
+    if first.slack == 0.0:
+        oracle = DistanceOracle(pos, chords)
+        witnesses.search(pieces, oracle, free_space, radius)
     for step in steps[1:]:
         if len(pieces) == 0:
             break
-        if step.slack > 0.0 and witnesses.count:
-            continue  # already violated: the margin no longer matters
+        left_area = float(shapely.area(pieces).sum())
+        if step.slack > 0.0 and (witnesses.count or left_area > PROBE_SKIP * free_area):
+            continue  # violated already, or too much left for the margin to matter
         tick = time.perf_counter()
         r_step = radius * (1.0 - step.slack)
         region = shapely.union_all(pieces)
-        near = oracle.chords_near(pieces, r_step)
-        geoms, err = _local_paths(pos, oracle.chords, near, step.eps * radius)
+        near = _chords_near(pos, chords, pieces, r_step)
+        geoms, err = _local_paths(pos, chords, near, step.eps * radius)
         r_buf = r_step - err - delta
         if len(geoms):
             cover = _union_in_order(shapely.buffer(geoms, r_buf, quad_segs=step.quad_segs))
@@ -230,8 +236,15 @@ def certify_coverage(
         used_radius = max(used_radius, r_buf)
         passes.append(_pass_record(step, r_buf, region, time.perf_counter() - tick))
         pieces = _pieces(region)
-        witnesses.search(pieces, oracle, free_space, radius, thorough=step.slack == 0.0)
-    uncovered, unresolved = witnesses.classify(pieces, oracle, free_space, radius)
+        if step.slack == 0.0 and len(pieces):
+            # Only tight passes can prove a violation: search their leftovers.
+            oracle = oracle or DistanceOracle(pos, chords)
+            witnesses.search(pieces, oracle, free_space, radius)
+    if len(pieces) and oracle is None:
+        oracle = DistanceOracle(pos, chords)
+    uncovered, unresolved = (
+        witnesses.classify(pieces, oracle, free_space, radius) if oracle else ((), ())
+    )
     left_area = float(sum(p.area for p in pieces))
     fraction = max(0.0, 1.0 - left_area / free_area)
     if uncovered:
@@ -274,6 +287,20 @@ def _union_in_order(geoms: np.ndarray) -> BaseGeometry:
             merged.append(items[-1])
         items = merged
     return items[0]
+
+
+def _chords_near(
+    pos: np.ndarray, chords: Chords, pieces: np.ndarray, distance: float
+) -> np.ndarray:
+    """Chords whose raw sub-path may come within ``distance`` of the pieces.
+
+    Each raw sub-path is within ``chords.error`` of its chord. Completeness is
+    not needed for soundness (fewer segments only shrink the inner
+    approximation) but keeps leftovers from staying behind needlessly.
+    """
+    tree = shapely.STRtree(chords.geometries())
+    _, hits = tree.query(pieces, predicate="dwithin", distance=distance + chords.error)
+    return np.unique(hits)
 
 
 def _local_paths(
@@ -344,11 +371,10 @@ class _WitnessBook:
         oracle: DistanceOracle,
         free: BaseGeometry,
         radius: float,
-        thorough: bool,
     ) -> None:
         if len(pieces) == 0:
             return
-        cand = _candidates(pieces, thorough)
+        cand = _candidates(pieces)
         if len(cand) == 0:
             return
         inside = shapely.contains_xy(free, cand[:, 0], cand[:, 1])
@@ -390,26 +416,23 @@ class _WitnessBook:
         return tuple(uncovered), tuple(unresolved)
 
 
-def _candidates(pieces: np.ndarray, thorough: bool) -> np.ndarray:
-    """Points to try as witnesses: inscribed-circle centres, and in thorough
-    passes also a grid inside each piece and its vertices nudged inwards."""
+def _candidates(pieces: np.ndarray) -> np.ndarray:
+    """Points to try as witnesses: each piece's inscribed-circle centre, a point
+    on its surface, a grid inside it and its vertices nudged inwards."""
     centres = shapely.get_coordinates(
         shapely.get_point(shapely.maximum_inscribed_circle(pieces), 0)
     )
     out = [centres, shapely.get_coordinates(shapely.point_on_surface(pieces))]
-    if thorough:
-        out.append(_grid_points(pieces, per_piece=48))
-        coords, owner = shapely.get_coordinates(pieces, return_index=True)
-        towards = centres[owner] - coords
-        norm = np.hypot(towards[:, 0], towards[:, 1])
-        step = np.minimum(1e-6 * (1.0 + np.abs(coords).max()), 0.5 * norm)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            nudged = (
-                coords
-                + towards * np.where(norm > 0, step / np.where(norm > 0, norm, 1.0), 0.0)[:, None]
-            )
-        ok = shapely.contains_xy(pieces[owner], nudged[:, 0], nudged[:, 1])
-        out.append(nudged[ok])
+    out.append(_grid_points(pieces, per_piece=48))
+    coords, owner = shapely.get_coordinates(pieces, return_index=True)
+    towards = centres[owner] - coords
+    norm = np.hypot(towards[:, 0], towards[:, 1])
+    step = np.minimum(1e-6 * (1.0 + np.abs(coords).max()), 0.5 * norm)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(norm > 0, step / np.where(norm > 0, norm, 1.0), 0.0)
+    nudged = coords + towards * scale[:, None]
+    ok = shapely.contains_xy(pieces[owner], nudged[:, 0], nudged[:, 1])
+    out.append(nudged[ok])
     return np.concatenate(out)
 
 
