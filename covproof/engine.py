@@ -37,7 +37,9 @@ from covproof.controller import (
 from covproof.formation import plan_strips, preferred_formation, slot_to_robot, to_local, to_world
 from covproof.groups import Knowledge, Split, Structure, derive_structure, split_pair
 from covproof.layout import Layout
+from covproof.memory import Memories, sense_links
 from covproof.params import Params
+from covproof.safety import make_safe
 from covproof.trace import Event, Strip, Trace
 from covproof.world import World
 
@@ -73,25 +75,6 @@ def simulate(params: Params, layout: Layout, *, jump: bool = True) -> Trace:
         every control period everywhere (same model; for benchmarks).
     """
     return Engine(params, layout, jump=jump).run()
-
-
-def components(adjacency: np.ndarray) -> list[np.ndarray]:
-    """Connected components of a small symmetric boolean adjacency matrix."""
-    n = len(adjacency)
-    label = np.full(n, -1)
-    out = []
-    for start in range(n):
-        if label[start] >= 0:
-            continue
-        frontier = np.zeros(n, dtype=bool)
-        frontier[start] = True
-        seen = frontier.copy()
-        while frontier.any():
-            frontier = adjacency[frontier].any(axis=0) & ~seen
-            seen |= frontier
-        label[seen] = len(out)
-        out.append(np.nonzero(seen)[0])
-    return out
 
 
 class Engine:
@@ -157,10 +140,7 @@ class Engine:
         else:
             self.pos = to_local(world_pos[self.slot_robot], self.strip, self.y_min, self.y_max)
         self.vel = np.tile([0.0, p.v], (n, 1))
-        self.know = [Knowledge()] * n
-        self.info_pos = np.tile(self.pos, (n, 1, 1))  # info_pos[i, j]: what i knows of j
-        self.info_t = np.zeros((n, n))
-        self.info_angle = np.full((n, n), self.form.angle)
+        self.mem = Memories(self.pos, self.form.angle, p.communication)
         self.wall = np.full(n, -1, dtype=np.int64)
         self.wall_dir = np.zeros(n, dtype=np.int64)
         self.sticky = np.zeros(n, dtype=bool)
@@ -201,7 +181,7 @@ class Engine:
         """Jump over steady formation motion to the next event, if steady now."""
         p = self.p
         n = p.N
-        if any(k.active for k in self.know) or (self.wall >= 0).any():
+        if any(k.active for k in self.mem.know) or (self.wall >= 0).any():
             return False
         if any(st.mode != "line" or st.line_x != st.base_x for st in self.leaders.values()):
             return False
@@ -225,87 +205,30 @@ class Engine:
             return False
         self.advance(moves, duration)
         self.vel = np.tile([0.0, p.v], (n, 1))
-        self.info_pos[:] = self.pos
-        self.info_t[:] = self.t
+        self.mem.refresh(self.pos, self.t)
         return True
 
     # ---------------------------------------------------------- sensing & talk
-    def sense(self) -> np.ndarray:
-        """``seen[i, j]``: robots i and j sense each other (range s_r, line of sight)."""
-        p = self.p
-        diff = self.pos[:, None, :] - self.pos[None, :, :]
-        dist = np.hypot(diff[..., 0], diff[..., 1])
-        # Closed range (DESIGN.md: sensed iff |p_i - p_j| <= s_r), with a relative
-        # 1e-9 so that a link of exactly s_r = d survives floating-point rounding.
-        cand_i, cand_j = np.nonzero(np.triu(dist <= p.s_r * (1 + 1e-9), 1))
-        blocked, _ = self.world.blocked_segments(self.pos[cand_i], self.pos[cand_j])
-        seen = np.zeros_like(dist, dtype=bool)
-        ok = ~blocked
-        seen[cand_i[ok], cand_j[ok]] = True
-        seen |= seen.T
-        return seen
-
-    def communicate(self, seen: np.ndarray) -> None:
-        """Merge knowledge and information tables along sensed links."""
-        n = self.p.N
-        idx = np.arange(n)
-        self.info_pos[idx, idx] = self.pos
-        self.info_t[idx, idx] = self.t
-        if self.p.communication == "relay":
-            for members in components(seen):
-                self._merge(members, members)
-        else:
-            before_know = list(self.know)
-            before = (self.info_pos.copy(), self.info_t.copy(), self.info_angle.copy())
-            for i in range(n):
-                nbrs = np.concatenate(([i], np.nonzero(seen[i])[0]))
-                self._merge_into(i, nbrs, before_know, before)
-
-    def _merge(self, members: np.ndarray, _unused: np.ndarray) -> None:
-        know = self.know[members[0]]
-        for m in members[1:]:
-            know = know.merge(self.know[m])
-        for m in members:
-            self.know[m] = know
-        rows = self.info_t[members]
-        best = members[np.argmax(rows, axis=0)]
-        cols = np.arange(self.p.N)
-        self.info_pos[members] = self.info_pos[best, cols]
-        self.info_angle[members] = self.info_angle[best, cols]
-        self.info_t[members] = self.info_t[best, cols]
-
-    def _merge_into(self, i: int, nbrs: np.ndarray, know: list[Knowledge], before: tuple) -> None:
-        info_pos, info_t, info_angle = before
-        merged = know[i]
-        for m in nbrs:
-            merged = merged.merge(know[m])
-        self.know[i] = merged
-        best = nbrs[np.argmax(info_t[nbrs], axis=0)]
-        cols = np.arange(self.p.N)
-        self.info_pos[i] = info_pos[best, cols]
-        self.info_angle[i] = info_angle[best, cols]
-        self.info_t[i] = info_t[best, cols]
-
     def structure_of(self, slot: int) -> Structure:
-        return derive_structure(self.p.N, self.know[slot].active)
+        return derive_structure(self.p.N, self.mem.know[slot].active)
 
     def add_fact(self, slot: int, know: Knowledge) -> None:
-        self.know[slot] = self.know[slot].merge(know)
+        self.mem.know[slot] = self.mem.know[slot].merge(know)
 
     # ------------------------------------------------------------ sweep step
     def sweep_step(self) -> None:
         p = self.p
-        seen = self.sense()
-        self.communicate(seen)
+        seen = sense_links(self.pos, self.world, p.s_r)
+        self.mem.communicate(seen, self.pos, self.t)
         changed = self.detect_obstacles()
         changed |= self.detect_meetings(seen)
         if changed and p.communication == "relay":
-            self.communicate(seen)
+            self.mem.communicate(seen, self.pos, self.t)
         moves = np.zeros_like(self.pos)
         self.move_followers(seen, moves)
         self.move_leaders(moves)
         self.publish_angles()
-        moves = self.make_safe(moves)
+        moves = make_safe(self.pos, moves, self.world, p)
         self.advance(moves, p.dt)
 
     def detect_obstacles(self) -> bool:
@@ -326,7 +249,7 @@ class Engine:
         return changed
 
     def react_to_obstacle(self, s: int, ob: int, dist: float, bearing: float) -> bool:
-        know = self.know[s]
+        know = self.mem.know[s]
         if ob in know.passed or any(sp.obstacle == ob for sp in know.active):
             return False
         structure = self.structure_of(s)
@@ -380,7 +303,7 @@ class Engine:
         tol = self.p.meet_tolerance
         changed = False
         for slot in range(self.p.N):
-            for sp in self.know[slot].active:
+            for sp in self.mem.know[slot].active:
                 lo, hi = sp.low, sp.low + 1
                 if slot != lo:
                     continue
@@ -429,7 +352,7 @@ class Engine:
         predicted = self.pos + self.vel * p.dt
         views: dict[int, list[int]] = {}
         for s in range(n):
-            views.setdefault(id(self.know[s]), []).append(s)
+            views.setdefault(id(self.mem.know[s]), []).append(s)
         for slots_list in views.values():
             structure = self.structure_of(slots_list[0])
             slots = np.array(
@@ -443,7 +366,7 @@ class Engine:
             if len(slots) == 0:
                 continue
             far = np.array([max(structure.interval(s).far_end, 0) for s in slots])
-            angles = self.info_angle[slots, far]
+            angles = self.mem.info_angle[slots, far]
             tg = follower_targets(
                 p, self.form, structure, self.pos, predicted, self.vel, angles, slots
             )
@@ -526,7 +449,7 @@ class Engine:
 
     def is_hidden(self, s: int, nb: int) -> bool:
         """Would ``nb`` be in range where it was last heard of, but behind an obstacle?"""
-        where = self.info_pos[s, [nb]]
+        where = self.mem.info_pos[s, [nb]]
         if math.dist(self.pos[s], where[0]) > self.p.s_r * (1 + 1e-9):
             return False
         blocked, _ = self.world.blocked_segments(self.pos[[s]], where)
@@ -536,7 +459,7 @@ class Engine:
         """Desired position from the neighbour's last relayed position."""
         # Dead reckoning: the group advances along y at no more than v, so the
         # neighbour is assumed to have moved on at v since it was last heard of.
-        base = self.info_pos[s, nb] + (0.0, self.p.v * (self.t - self.info_t[s, nb]))
+        base = self.mem.info_pos[s, nb] + (0.0, self.p.v * (self.t - self.mem.info_t[s, nb]))
         base[1] = min(base[1], self.length)
         shift = np.asarray(tg.desired[k]) - (self.pos[nb] + self.vel[nb] * self.p.dt)
         return base + shift
@@ -638,14 +561,14 @@ class Engine:
         for s in range(p.N):
             structure = self.structure_of(s)
             iv = structure.interval(s)
-            current = self.info_angle[s, s]
+            current = self.mem.info_angle[s, s]
             target = self.form.angle
             if iv.anchor != "both" and s == iv.far_end and self.wall[s] >= 0:
                 anchor = iv.a if iv.anchor == "left" else iv.b
-                extent = abs(self.pos[s, 0] - self.info_pos[s, anchor, 0])
+                extent = abs(self.pos[s, 0] - self.mem.info_pos[s, anchor, 0])
                 target = needed_angle(p, self.form, extent, iv.size - 1)
             new = current + float(np.clip(target - current, -rate, rate))
-            self.info_angle[s, s] = new
+            self.mem.info_angle[s, s] = new
             last = self.angle_emitted.get(s, self.form.angle)
             if abs(new - last) >= 0.05 or (new == self.form.angle and last != new):
                 self.angle_emitted[s] = new
@@ -670,16 +593,16 @@ class Engine:
             if split and iv.far_end >= 0:
                 fe = iv.far_end
                 lead = (self.pos[s, 1] - self.offsets[s, 1]) - (
-                    self.info_pos[s, fe, 1] - self.offsets[fe, 1]
+                    self.mem.info_pos[s, fe, 1] - self.offsets[fe, 1]
                 )
             v_lead = leader_speed(p, split, lead)
             other = n - 1 - s
-            if self.info_t[s, other] >= self.t - 1e-9:
+            if self.mem.info_t[s, other] >= self.t - 1e-9:
                 # Keep level with the other leader while news of it is current
                 # (it is relayed through the group); stale news is ignored, or
                 # two separated leaders would each wait for the other.
                 ahead = (self.pos[s, 1] - self.offsets[s, 1]) - (
-                    self.info_pos[s, other, 1] - self.offsets[other, 1]
+                    self.mem.info_pos[s, other, 1] - self.offsets[other, 1]
                 )
                 v_lead = min(v_lead, p.v * float(np.clip(1.0 - ahead / 0.5, 0.0, 1.0)))
             v_lead = max(0.0, min(v_lead, (self.cap[s] - self.pos[s, 1]) / p.dt))
@@ -762,66 +685,10 @@ class Engine:
         return contour_step(self.world, ob, pos, -dir_in, p.v_max * p.dt)
 
     # ----------------------------------------------------------------- safety
-    def make_safe(self, moves: np.ndarray) -> np.ndarray:
-        """Bend or cancel moves that would touch an obstacle or another robot.
-
-        COL holds by construction: a robot about to close in on another loses
-        the approaching component of its move (it slides past; motion square
-        to the line between two robots only increases their distance), and a
-        move that would touch an obstacle is cancelled.
-        """
-        p = self.p
-        moves = moves.copy()
-        lengths = np.hypot(moves[:, 0], moves[:, 1])
-        cap = p.v_max * p.dt * (1 - 1e-12)
-        over = lengths > cap
-        moves[over] *= (cap / lengths[over])[:, None]
-        gap = p.robot_diameter * (1 + 1e-6) + 1e-6
-        clear = p.robot_radius * (1 + 1e-6) + 1e-6
-        for _ in range(8):
-            hit, _ = self.world.blocked_segments(self.pos, self.pos + moves, buffer=clear)
-            moves[hit] = 0.0
-            bad_i, bad_j = np.nonzero(np.triu(self.closest_approach(moves) < gap, 1))
-            if len(bad_i) == 0:
-                return moves
-            for i, j in zip(bad_i.tolist(), bad_j.tolist(), strict=True):
-                n = self.pos[j] - self.pos[i]
-                n /= max(float(np.hypot(*n)), 1e-12)
-                moves[i] -= max(0.0, float(moves[i] @ n)) * n
-                moves[j] += max(0.0, float(-(moves[j] @ n))) * n
-        # Still in conflict after bending: the robots involved wait a period.
-        hit, _ = self.world.blocked_segments(self.pos, self.pos + moves, buffer=clear)
-        moves[hit] = 0.0
-        for _ in range(p.N):
-            bad_i, bad_j = np.nonzero(np.triu(self.closest_approach(moves) < gap, 1))
-            if len(bad_i) == 0:
-                break
-            moves[np.concatenate([bad_i, bad_j])] = 0.0
-        return moves
-
-    def closest_approach(self, moves: np.ndarray) -> np.ndarray:
-        """Smallest distance of every pair of robots during one linear step."""
-        a = self.pos
-        rel0 = a[:, None, :] - a[None, :, :]
-        drel = moves[:, None, :] - moves[None, :, :]
-        denom = (drel**2).sum(-1)
-        tau = np.clip(-(rel0 * drel).sum(-1) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
-        closest = rel0 + tau[..., None] * drel
-        dmin = np.hypot(closest[..., 0], closest[..., 1])
-        np.fill_diagonal(dmin, np.inf)
-        return dmin
-
-    def pair_gap(self, moves: np.ndarray, i: int, j: int) -> float:
-        rel0 = self.pos[i] - self.pos[j]
-        drel = moves[i] - moves[j]
-        denom = float(drel @ drel)
-        tau = 0.0 if denom == 0 else float(np.clip(-(rel0 @ drel) / denom, 0.0, 1.0))
-        return float(np.hypot(*(rel0 + tau * drel)))
-
     # ---------------------------------------------------------- strip ends
     def is_strip_done(self) -> bool:
         n = self.p.N
-        if any(k.active for k in self.know) or (self.wall >= 0).any():
+        if any(k.active for k in self.mem.know) or (self.wall >= 0).any():
             return False
         if any(
             self.pos[s, 1] < self.cap[s] - 1e-6 or st.line_x != st.base_x
@@ -868,7 +735,7 @@ class Engine:
                 moves[s] = contour_step(
                     self.world, int(which[s]), self.pos[s], direction, p.v_max * p.dt
                 )
-            self.advance(self.make_safe(moves), p.dt)
+            self.advance(make_safe(self.pos, moves, self.world, p), p.dt)
         if np.abs(self.targets - self.pos).max() <= 1e-9:
             world_pos = np.empty_like(self.pos)
             world_pos[self.slot_robot] = to_world(self.pos, self.strip, self.y_min, self.y_max)

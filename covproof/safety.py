@@ -1,0 +1,58 @@
+"""Motion safety: no robot touches an obstacle or another robot (COL by construction)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from covproof.params import Params
+from covproof.world import World
+
+
+def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np.ndarray:
+    """Bend or cancel moves that would touch an obstacle or another robot.
+
+    COL holds by construction: a robot about to close in on another loses
+    the approaching component of its move (it slides past; motion square
+    to the line between two robots only increases their distance), and a
+    move that would touch an obstacle is cancelled.
+    """
+    moves = moves.copy()
+    lengths = np.hypot(moves[:, 0], moves[:, 1])
+    cap = p.v_max * p.dt * (1 - 1e-12)
+    over = lengths > cap
+    moves[over] *= (cap / lengths[over])[:, None]
+    gap = p.robot_diameter * (1 + 1e-6) + 1e-6
+    clear = p.robot_radius * (1 + 1e-6) + 1e-6
+    for _ in range(8):
+        hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
+        moves[hit] = 0.0
+        bad_i, bad_j = np.nonzero(np.triu(closest_approach(pos, moves) < gap, 1))
+        if len(bad_i) == 0:
+            return moves
+        for i, j in zip(bad_i.tolist(), bad_j.tolist(), strict=True):
+            n = pos[j] - pos[i]
+            n /= max(float(np.hypot(*n)), 1e-12)
+            moves[i] -= max(0.0, float(moves[i] @ n)) * n
+            moves[j] += max(0.0, float(-(moves[j] @ n))) * n
+    # Still in conflict after bending: the robots involved wait a period.
+    hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
+    moves[hit] = 0.0
+    for _ in range(p.N):
+        bad_i, bad_j = np.nonzero(np.triu(closest_approach(pos, moves) < gap, 1))
+        if len(bad_i) == 0:
+            break
+        moves[np.concatenate([bad_i, bad_j])] = 0.0
+    return moves
+
+
+def closest_approach(pos: np.ndarray, moves: np.ndarray) -> np.ndarray:
+    """Smallest distance of every pair of robots during one linear step."""
+    a = pos
+    rel0 = a[:, None, :] - a[None, :, :]
+    drel = moves[:, None, :] - moves[None, :, :]
+    denom = (drel**2).sum(-1)
+    tau = np.clip(-(rel0 * drel).sum(-1) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+    closest = rel0 + tau[..., None] * drel
+    dmin = np.hypot(closest[..., 0], closest[..., 1])
+    np.fill_diagonal(dmin, np.inf)
+    return dmin
