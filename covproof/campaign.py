@@ -39,10 +39,10 @@ from covproof.verdicts import CODES, Verdict
 SEARCH_CODES: tuple[str, ...] = tuple(c for c in CODES if c != "PRM")
 
 #: Default budget of ``covproof check``: about a minute on a 2-core machine.
-DEFAULT_EXAMPLES = 120
+DEFAULT_EXAMPLES = 16
 
 #: Default number of evaluations the shrinker may spend.
-DEFAULT_SHRINK_BUDGET = 80
+DEFAULT_SHRINK_BUDGET = 24
 
 
 def evaluate_layout(
@@ -143,7 +143,9 @@ class Campaign:
 class PropertyStats:
     """One property over the examples tried.
 
-    ``min_margin`` is the smallest margin any verdict reported (``None`` if none did).
+    ``violations`` counts violated verdicts whether or not the property stops
+    the search (:attr:`Campaign.codes`); ``min_margin`` is the smallest margin
+    any verdict reported (``None`` if none did).
     """
 
     code: str
@@ -246,7 +248,7 @@ class _Tally:
         for o in result.outcomes:
             row = self._row(o.code)
             row[0] += 1
-            row[1] += o.verdict == "violated" and o.code in self.codes
+            row[1] += o.verdict == "violated"
             row[2] += o.verdict == "undecided"
             if o.margin is not None and math.isfinite(o.margin):
                 row[3] = o.margin if row[3] is None else min(row[3], o.margin)

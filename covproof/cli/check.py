@@ -114,8 +114,8 @@ def summary_table(result: CampaignResult, prm: object | None) -> Table:
         margin = getattr(prm, "margin", None)
         shown = "-" if margin is None or not math.isfinite(margin) else f"{margin:.4g}"
         table.add_row(
-            "PRM",
-            "(params)",
+            "PRM (parameters alone)",
+            "-",
             "1" if verdict == "violated" else "0",
             "1" if verdict == "undecided" else "0",
             shown,
@@ -131,6 +131,13 @@ def print_result(result: CampaignResult, prm: object | None, console: Console) -
         f"{_plural(result.tried, 'example')} in {result.search_seconds:.1f} s ({rate:.2f}/s) on {result.executor}"
         + (f"; shrinking {result.shrink_seconds:.1f} s" if result.found else "")
     )
+    quiet = [
+        s.code for s in result.stats if s.code not in result.campaign.codes and s.code != "ERR"
+    ]
+    if quiet:
+        console.print(
+            f"[dim]{', '.join(quiet)}: reported, not searched for (a violation there does not stop the search)[/dim]"
+        )
     for line in result.worker_deaths:
         console.print(f"[yellow]worker died[/yellow]: {line} (batch retried)")
     if result.invalid:
