@@ -324,6 +324,22 @@ def test_default_layout_is_used_without_arguments(
 # ---------------------------------------------------------------- docs/cli.md
 
 
+def stale_default(text: str, command: str, option: Any) -> list[str]:
+    """A shown default that the option's table row in docs/cli.md does not state."""
+    if not option.show_default or option.is_flag or option.default is None:
+        return []
+    section = text.split(f"## `covproof {command}`", 1)[-1].split("\n## ", 1)[0]
+    rows = [
+        line
+        for line in section.splitlines()
+        if line.startswith("| `") and f"`{option.opts[0]}" in line
+    ]
+    default = str(option.default)
+    if rows and all(f" {default} " not in row and f"`{default}`" not in row for row in rows):
+        return [f"{command} {option.opts[0]} default {default}"]
+    return []
+
+
 def test_cli_doc_covers_every_command_and_option() -> None:
     # Arguments are named freely in the doc (PARAMS.toml for PARAMS_FILE); options exactly.
     import importlib
@@ -343,4 +359,5 @@ def test_cli_doc_covers_every_command_and_option() -> None:
         for param in command.params:
             if isinstance(param, click.Option):
                 missing += [f"{name} {opt}" for opt in param.opts if f"`{opt}" not in text]
+                missing += stale_default(text, name, param)
     assert not missing, f"docs/cli.md does not document: {missing}"
