@@ -175,6 +175,14 @@ def uturn_case() -> Case:
     return Case("uturn", pts[:, None, :], free, 1.7, 100.0)
 
 
+def trace_case(path: str) -> Case:
+    """A saved trace (``covproof simulate --trace``)."""
+    from covproof.trace import load_trace
+
+    trace = load_trace(path)
+    return Case(path, trace.positions, trace.layout.free_space, trace.params.s_t, math.nan)
+
+
 # --------------------------------------------------------------------------- methods
 
 
@@ -274,12 +282,16 @@ def main() -> None:
     parser.add_argument(
         "--engine", action="store_true", help="simulate the real reference run (slow)"
     )
+    parser.add_argument("--trace", nargs="*", default=[], help="also benchmark these trace files")
     args = parser.parse_args()
-    makers = {
+    makers: dict[str, Callable[[], Case]] = {
         "reference": lambda: reference_case(args.engine),
         "team100": team_case,
         "uturn": uturn_case,
     }
+    for path in args.trace:
+        makers[path] = lambda path=path: trace_case(path)
+        args.cases.append(path)
     rows = []
     for name in args.cases:
         case = makers[name]()

@@ -75,6 +75,9 @@ GEOS_ALLOWANCE = 1e-4
 #: Probe passes are skipped when more than this fraction of free space is left.
 PROBE_SKIP = 0.01
 
+#: Vertices per leftover piece tried as witnesses (besides those on free space's boundary).
+VERTEX_SAMPLES = 32
+
 #: A witness must exceed the radius by this much (relative), beyond rounding.
 WITNESS_RTOL = 1e-9
 
@@ -374,7 +377,14 @@ class _WitnessBook:
     ) -> None:
         if len(pieces) == 0:
             return
-        cand = _candidates(pieces)
+        if self.points:
+            # A piece that already holds a witness needs no other.
+            known = shapely.points(np.concatenate(self.points))
+            _, has = shapely.STRtree(pieces).query(known, predicate="intersects")
+            pieces = np.delete(pieces, np.unique(has))
+            if len(pieces) == 0:
+                return
+        cand = _candidates(pieces, free)
         if len(cand) == 0:
             return
         inside = shapely.contains_xy(free, cand[:, 0], cand[:, 1])
@@ -416,21 +426,30 @@ class _WitnessBook:
         return tuple(uncovered), tuple(unresolved)
 
 
-def _candidates(pieces: np.ndarray) -> np.ndarray:
-    """Points to try as witnesses: each piece's inscribed-circle centre, a point
-    on its surface, a grid inside it and its vertices nudged inwards."""
+def _candidates(pieces: np.ndarray, free: BaseGeometry) -> np.ndarray:
+    """Points to try as witnesses in each piece: its inscribed-circle centre, a
+    point on its surface, a grid inside it and vertices nudged inwards (every
+    vertex on the boundary of free space, where gaps peak, and up to
+    :data:`VERTEX_SAMPLES` of the others)."""
     centres = shapely.get_coordinates(
         shapely.get_point(shapely.maximum_inscribed_circle(pieces), 0)
     )
     out = [centres, shapely.get_coordinates(shapely.point_on_surface(pieces))]
     out.append(_grid_points(pieces, per_piece=48))
     coords, owner = shapely.get_coordinates(pieces, return_index=True)
+    scale = 1.0 + float(np.abs(coords).max())
+    on_edge = shapely.dwithin(shapely.points(coords), free.boundary, 1e-9 * scale)
+    count = np.bincount(owner, minlength=len(pieces))
+    rank = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+    stride = np.maximum(count // VERTEX_SAMPLES, 1)
+    pick = on_edge | (rank % stride[owner] == 0)
+    coords, owner = coords[pick], owner[pick]
     towards = centres[owner] - coords
     norm = np.hypot(towards[:, 0], towards[:, 1])
-    step = np.minimum(1e-6 * (1.0 + np.abs(coords).max()), 0.5 * norm)
+    step = np.minimum(1e-6 * scale, 0.5 * norm)
     with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(norm > 0, step / np.where(norm > 0, norm, 1.0), 0.0)
-    nudged = coords + towards * scale[:, None]
+        factor = np.where(norm > 0, step / np.where(norm > 0, norm, 1.0), 0.0)
+    nudged = coords + towards * factor[:, None]
     ok = shapely.contains_xy(pieces[owner], nudged[:, 0], nudged[:, 1])
     out.append(nudged[ok])
     return np.concatenate(out)
