@@ -23,6 +23,7 @@ isolates the executors' overhead from the engine's speed.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from typing import Any
 
@@ -89,6 +90,7 @@ def main() -> None:
         codes=(),  # nothing stops the search: every run evaluates all examples
         evaluator=evaluator,
     )
+    load_before = os.getloadavg()[0]
     rows: list[tuple[str, float, float]] = []
     for jobs in (1, 2):
         ex = LocalExecutor(jobs)
@@ -119,6 +121,10 @@ def main() -> None:
     print(f"{'executor':32} {'start-up s':>10} {'examples/s':>11}")
     for name, startup, rate in rows:
         print(f"{name:32} {startup:10.2f} {rate:11.3f}")
+    print(
+        f"load average (1 min) before {load_before:.2f}, after {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores: "
+        "above ~0.5 other processes share the cores and the ratios below understate the executors"
+    )
     r1, r2 = rows[0][2], rows[1][2]
     print(f"parallel efficiency 2 workers: {r2 / (2 * r1):.2f} (goal >= 0.8)")
     if len(rows) > 2:
