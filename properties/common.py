@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from covproof.trace import Strip, Trace
+from covproof.trace import Event, Strip, Trace
 from covproof.verdicts import Verdict
 
 #: Relative tolerance on coordinates (times the trace's extent).
@@ -75,6 +75,34 @@ def make_verdict(
     """A :class:`Verdict` with plain-float margin (JSON-ready)."""
     m = None if margin is None or not np.isfinite(margin) else float(margin)
     return Verdict(code, verdict, m, witness, message, details or {})  # type: ignore[arg-type]
+
+
+class TraceDataError(ValueError):
+    """An event carries data the checkers cannot read: the trace file is bad."""
+
+    def __init__(self, event: Event, key: str, value: Any, expected: str) -> None:
+        self.field = f"events: {event.kind} at t = {event.t:g}"
+        super().__init__(f"{self.field}: {key} = {value!r} is not {expected}")
+
+
+def event_number(event: Event, key: str, default: float) -> float:
+    """A numeric field of an event (``default`` when absent)."""
+    value = event.data.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+        raise TraceDataError(event, key, value, "a finite number")
+    return float(value)
+
+
+def event_group(event: Event) -> tuple[int, int] | None:
+    """The ``group`` [a, b] of an event, sorted, or ``None`` when absent."""
+    value = event.data.get("group")
+    if value is None:
+        return None
+    ok = isinstance(value, list | tuple) and len(value) == 2
+    if not ok or not all(isinstance(g, int) and not isinstance(g, bool) for g in value):
+        raise TraceDataError(event, "group", value, "a pair of robot indices [a, b]")
+    a, b = sorted(int(g) for g in value)
+    return a, b
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,7 +170,7 @@ def sweep_phases(trace: Trace) -> list[Phase]:
         if e.kind in ("start", "transition_end"):
             if current is not None:
                 out.append(_phase(strips, trace, current[0], current[1], e.t))
-            current = (int(e.data.get("strip", 0)), e.t)
+            current = (int(event_number(e, "strip", 0)), e.t)
         elif (
             e.kind in ("strip_end", "transition_start", "finish", "time_limit", "stuck")
             and current is not None

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import shapely
-from covproof.properties.common import make_verdict
+from covproof.properties.common import event_group, event_number, make_verdict
 
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
@@ -120,7 +120,7 @@ def precondition_items(trace: Trace) -> list[dict[str, Any]]:
     refused = trace.events_of("split_refused")
     if refused:
         e = refused[0]
-        size = float(e.data.get("size", 0))
+        size = event_number(e, "size", 0)
         items.append(
             {
                 "name": "no split refused for a too-small subgroup",
@@ -162,10 +162,10 @@ def precondition_items(trace: Trace) -> list[dict[str, Any]]:
 def _split_sizes(trace: Trace) -> list[int]:
     sizes = []
     for e in trace.events_of("split"):
-        group = e.data.get("group")
-        if not (isinstance(group, list | tuple) and len(group) == 2 and len(e.robots) >= 2):
+        group = event_group(e)
+        if group is None or len(e.robots) < 2:
             continue
-        lo, hi = sorted(int(g) for g in group)
+        lo, hi = group
         j = min(e.robots[0], e.robots[1])
         sizes += [j - lo + 1, hi - j]
     return sizes

@@ -28,6 +28,7 @@ import numpy as np
 from covproof.properties.common import (
     MAX_LISTED,
     Phase,
+    event_number,
     make_verdict,
     robots_witness,
     sweep_phases,
@@ -129,9 +130,9 @@ def check_stk(trace: Trace, window: float | None = None) -> Verdict:
         if e.kind != "boundary_projection" or not e.robots:
             continue
         leader = e.robots[0]
-        count = int(e.data.get("count", 0))
+        count = int(event_number(e, "count", 0))
         dead = last_dead_end.get(leader)
-        obstacle = int(dead.data.get("obstacle", -1)) if dead is not None else -1
+        obstacle = int(event_number(dead, "obstacle", -1)) if dead is not None else -1
         need = projection_need(trace, leader, obstacle, e.t) if obstacle >= 0 else None
         counts.append(
             {"t": e.t, "leader": leader, "count": count, "obstacle": obstacle, "need": need}

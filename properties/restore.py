@@ -28,6 +28,8 @@ import numpy as np
 from covproof.properties.common import (
     MAX_LISTED,
     Phase,
+    TraceDataError,
+    event_group,
     make_verdict,
     phase_at,
     positions_at,
@@ -168,12 +170,13 @@ def check_frm(
     phases = sweep_phases(trace)
     results: list[dict[str, Any]] = []
     for e in trace.events_of("rejoin"):
-        group = e.data.get("group")
-        if isinstance(group, list | tuple) and len(group) == 2:
-            a, b = sorted(int(g) for g in group)
-            robots = np.arange(a, b + 1)
-        else:
-            robots = np.arange(trace.n_robots)
+        group = event_group(e)
+        lo, hi = group if group is not None else (0, trace.n_robots - 1)
+        robots = np.arange(max(lo, 0), min(hi, trace.n_robots - 1) + 1)
+        if len(robots) == 0:
+            raise TraceDataError(
+                e, "group", e.data.get("group"), f"within robots 0..{trace.n_robots - 1}"
+            )
         phase = phase_at(phases, e.t)
         if phase is None:
             results.append(

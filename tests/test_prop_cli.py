@@ -126,3 +126,25 @@ def test_json_turns_non_finite_and_numpy_values_into_json() -> None:
     doc = verdicts_to_json([v])
     assert doc["verdicts"][0]["margin"] is None
     assert doc["verdicts"][0]["witness"] == {"point": [1.0, 2.0], "n": 3}
+
+
+@pytest.mark.parametrize(
+    ("events", "needle"),
+    [
+        ([{"t": 0.0, "kind": "boundary_projection", "robots": [0], "count": "x"}], "count = 'x'"),
+        ([{"t": 0.0, "kind": "rejoin", "robots": [0, 1], "group": [7, 9]}], "group = [7, 9]"),
+        ([{"t": 0.0, "kind": "split", "robots": [0, 1], "group": "ab"}], "group = 'ab'"),
+    ],
+)
+def test_unreadable_event_data_exits_2_naming_the_event(
+    tmp_path: Path, events, needle, capsys
+) -> None:
+    pos = np.array([[[1.0, 1.0], [3.0, 1.0], [5.0, 1.0]], [[1.0, 2.0], [3.0, 2.0], [5.0, 2.0]]])
+    doc = make_trace(pos, [0.0, 1.0], field=(0, 0, 6, 3)).to_json()
+    doc["events"] = events + [{"t": 1.0, "kind": "finish", "robots": []}]
+    path = tmp_path / "events.json"
+    path.write_text(json.dumps(doc))
+    code, _out, err = run(["verify", str(path)], capsys)
+    assert code == 2
+    assert needle in err and "events:" in err
+    assert "Traceback" not in err

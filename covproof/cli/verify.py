@@ -147,12 +147,22 @@ def command(trace_path: str, as_json: bool, only: tuple[str, ...]) -> None:
     Exit status: 0 all hold, 1 a property is violated or undecided, 2 the
     trace is missing, unreadable or malformed.
     """
+    from covproof.errors import InputError
     from covproof.properties import check_all
+    from covproof.properties.common import TraceDataError
     from covproof.trace import load_trace
 
     trace = load_trace(trace_path)
     codes = tuple(c.upper() for c in only) or CODES
-    verdicts = check_all(trace, codes=codes)
+    try:
+        verdicts = check_all(trace, codes=codes)
+    except TraceDataError as exc:
+        raise InputError(
+            trace_path,
+            str(exc).removeprefix(exc.field + ": "),
+            field=exc.field,
+            fix="events are described in docs/trace-schema.md",
+        ) from None
     if as_json:
         click.echo(json.dumps(verdicts_to_json(verdicts), allow_nan=False, indent=2))
     else:
