@@ -317,10 +317,13 @@ class Engine:
                     continue
                 want = self.offsets[hi] - self.offsets[lo]
                 near = np.hypot(*((self.pos[hi] - self.pos[lo]) - want)) <= tol
-                # 'Meet *again*' (§2.2): only after the pair has been apart since the split.
+                # 'Meet *again*' (§2.2): only after the pair has been apart since
+                # the split, or, if it never was, once both are past the obstacle.
                 if not near:
                     self.apart.add(sp.ident)
-                if not near or sp.ident not in self.apart:
+                behind = self.world.max_y[sp.obstacle] + self.world.offset
+                past = self.pos[lo, 1] > behind and self.pos[hi, 1] > behind
+                if not near or (sp.ident not in self.apart and not past):
                     continue
                 fact = Knowledge(frozenset(), frozenset({sp.ident}), frozenset({sp.obstacle}))
                 self.add_fact(lo, fact)
@@ -383,6 +386,8 @@ class Engine:
                     (1.0 if s % 2 else -1.0) * self.form.forward,
                 )
                 desired[k] = predicted[nb] + shift
+            if p.middle_wall_follow == "until-meet":
+                self.seek_partners(structure, slots, desired, f_seen)
             # Condition 3 of §2.2 is a neighbour hidden by an obstacle; one that is
             # merely out of range is caught up with at v_max (§2.2 remark), towards
             # where the robot last heard it was.
@@ -447,6 +452,30 @@ class Engine:
                     step,
                 )
 
+    def partner_of(self, iv) -> int:
+        """The far end's split partner (robot N/2+1 for robot N/2), or -1."""
+        if iv.anchor == "left":
+            return iv.b + 1 if iv.b + 1 < self.p.N else -1
+        if iv.anchor == "right":
+            return iv.a - 1
+        return -1
+
+    def seek_partners(
+        self, structure: Structure, slots: np.ndarray, desired: np.ndarray, f_seen: np.ndarray
+    ) -> None:
+        """§2.4: the middle robot of a split half heads for its partner until they meet.
+
+        It aims at where its partner (as last heard of) wants it, in the
+        formation's relative position; its half stretches behind it.
+        """
+        for k, s in enumerate(slots.tolist()):
+            iv = structure.interval(s)
+            partner = self.partner_of(iv)
+            if s != iv.far_end or partner < 0 or not f_seen[k]:
+                continue  # it seeks only while it still sees the neighbour it follows
+            want = self.offsets[s] - self.offsets[partner]
+            desired[k] = self.mem.info_pos[s, partner] + want
+
     def is_hidden(self, s: int, nb: int) -> bool:
         """Would ``nb`` be in range where it was last heard of, but behind an obstacle?"""
         where = self.mem.info_pos[s, [nb]]
@@ -487,7 +516,11 @@ class Engine:
             self.wall[s] = -1
             self.sticky[s] = False
         if self.wall[s] < 0:
-            return step_towards(self.pos[s], desired, step)
+            move = step_towards(self.pos[s], desired, step)
+            if s == iv.far_end and seen[s, followed]:
+                # Heading for its partner, it keeps the neighbour it follows in range.
+                move = limit_step(self.pos[s], move, math.inf, self.pos[followed], p.s_r - 0.1)
+            return move
         move = contour_step(self.world, int(self.wall[s]), self.pos[s], int(self.wall_dir[s]), step)
         anchor = self.pos[followed] if seen[s, followed] else None
         rear = None
@@ -563,11 +596,17 @@ class Engine:
             iv = structure.interval(s)
             current = self.mem.info_angle[s, s]
             target = self.form.angle
-            if iv.anchor != "both" and s == iv.far_end and self.wall[s] >= 0:
+            seeking = self.p.middle_wall_follow == "until-meet" and self.partner_of(iv) >= 0
+            if iv.anchor != "both" and s == iv.far_end and (self.wall[s] >= 0 or seeking):
                 anchor = iv.a if iv.anchor == "left" else iv.b
                 extent = abs(self.pos[s, 0] - self.mem.info_pos[s, anchor, 0])
                 target = needed_angle(p, self.form, extent, iv.size - 1)
             new = current + float(np.clip(target - current, -rate, rate))
+            if iv.anchor == "both":
+                # A joined group uses its preferred formation: nothing to relax.
+                self.mem.info_angle[s, s] = self.form.angle
+                self.angle_emitted.pop(s, None)
+                continue
             self.mem.info_angle[s, s] = new
             last = self.angle_emitted.get(s, self.form.angle)
             if abs(new - last) >= 0.05 or (new == self.form.angle and last != new):
