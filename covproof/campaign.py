@@ -55,6 +55,21 @@ def evaluate_layout(
     return tuple(check_all(simulate(params, layout), codes=codes))
 
 
+@dataclass(frozen=True, slots=True)
+class EngineEvaluator:
+    """:func:`evaluate_layout` restricted to the checkers of ``codes`` (picklable)."""
+
+    codes: tuple[str, ...] = CODES
+
+    def __call__(self, params: Params, layout: Layout) -> tuple[Verdict, ...]:
+        return evaluate_layout(params, layout, self.codes)
+
+
+def uses_engine(evaluator: Any) -> bool:
+    """Whether ``evaluator`` is the engine plus checkers (so a trace can be replayed for reports)."""
+    return evaluator is evaluate_layout or isinstance(evaluator, EngineEvaluator)
+
+
 def check_preconditions(params: Params) -> Verdict | None:
     """The PRM verdict of ``params`` alone (no simulation), or ``None`` if PRM is unavailable.
 
@@ -400,7 +415,9 @@ __all__ = [
     "Campaign",
     "CampaignResult",
     "Counterexample",
+    "EngineEvaluator",
     "PropertyStats",
     "evaluate_layout",
     "run_campaign",
+    "uses_engine",
 ]

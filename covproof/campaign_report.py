@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from covproof.campaign import CampaignResult, Counterexample, evaluate_layout
+from covproof.campaign import CampaignResult, Counterexample, uses_engine
 from covproof.errors import InputError
 from covproof.io import write_json_atomic, write_text_atomic
 from covproof.layout import Layout
@@ -87,7 +87,7 @@ def verdicts_document(verdicts: tuple[Verdict, ...]) -> Any:
 
 def replay(params: Params, layout: Layout, evaluator: Any) -> tuple[Any, tuple[Verdict, ...]]:
     """``(trace or None, verdicts)`` of one layout: the trace only with the default evaluator."""
-    if evaluator is evaluate_layout:
+    if uses_engine(evaluator):
         from covproof.engine import simulate
         from covproof.properties import check_all
 
@@ -145,7 +145,7 @@ def write_counterexample(result: CampaignResult, out_dir: str | Path) -> ReportF
         else:
             svg_path = out / f"{stem}.svg"
             write_text_atomic(svg_path, render_trace_svg(trace, list(verdicts)))
-    elif campaign.evaluator is not evaluate_layout:
+    elif not uses_engine(campaign.evaluator):
         notes.append("no trace or SVG: the campaign used a custom evaluator")
     verdicts_path = out / f"{stem}.verdicts.json"
     write_json_atomic(verdicts_path, verdicts_document(verdicts))

@@ -19,7 +19,7 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Callable
 
-from covproof.campaign import Counterexample, evaluate_layout
+from covproof.campaign import Counterexample, evaluate_layout, uses_engine
 from covproof.campaign_exec import (
     ExampleResult,
     SearchSpec,
@@ -43,7 +43,7 @@ def layout_key(layout: Layout) -> tuple[tuple[float, ...], ...]:
 def fails_with(spec: SearchSpec, code: str, layout: Layout) -> tuple[bool, str]:
     """Whether ``layout`` fails ``code`` (``"ERR"``: the evaluator raises), and the message."""
     try:
-        if spec.evaluator is evaluate_layout and code != "ERR":
+        if uses_engine(spec.evaluator) and code != "ERR":
             # Only the property being shrunk: the others cannot change the answer.
             verdicts = evaluate_layout(spec.params, layout, codes=(code,))
         else:

@@ -32,7 +32,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from covproof.campaign import SEARCH_CODES, Campaign, CampaignResult, evaluate_layout, run_campaign
+from covproof.campaign import (
+    SEARCH_CODES,
+    Campaign,
+    CampaignResult,
+    EngineEvaluator,
+    evaluate_layout,
+    run_campaign,
+)
 from covproof.campaign_exec import Evaluator, InlineExecutor
 from covproof.params import Params
 
@@ -117,6 +124,8 @@ def assert_guarantees(
         paths written.
     """
     profile = current_profile()
+    if evaluator is evaluate_layout:
+        evaluator = EngineEvaluator(tuple(properties))  # run only the checkers asked for
     campaign = Campaign(
         params=params if params is not None else Params(),
         examples=profile.examples if examples is None else examples,

@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from covproof.generators import LayoutOptions
 from covproof.properties import PROPERTY_CHECKERS
 
@@ -19,6 +20,7 @@ from covproof.campaign_exec import InlineExecutor
 from covproof.campaign_report import write_counterexample
 from covproof.engine import simulate
 from covproof.params import Params
+from covproof.testing import assert_guarantees, current_profile
 
 REF = Params()
 NAIVE = REF.with_(strip_width=(REF.N - 1) * REF.d)
@@ -48,7 +50,7 @@ def test_naive_strip_width_leaves_free_space_unsensed(tmp_path: Path) -> None:
 
 
 def test_paper_width_with_the_obstacle_bound_reports_what_it_found() -> None:
-    campaign = Campaign(params=REF, examples=2, seed=0, options=SMALL, shrink_budget=2)
+    campaign = Campaign(params=REF, examples=2, seed=0, options=SMALL, shrink_budget=1)
     result = run_campaign(campaign, executor=InlineExecutor())
     assert 1 <= result.tried <= 2 and result.invalid == 0
     assert {s.code for s in result.stats} >= {"COV", "OVL", "CON", "STK", "COL", "FRM"}
@@ -58,3 +60,13 @@ def test_paper_width_with_the_obstacle_bound_reports_what_it_found() -> None:
     else:
         # Whatever it reports must replay: the shrunk layout fails the same property.
         assert PROPERTY_CHECKERS[cx.code](simulate(REF, cx.layout)).verdict == "violated"
+
+
+def test_users_assert_a_guarantee_with_the_pytest_helper() -> None:
+    # The documented pytest use (docs/check.md): same strategies and checkers,
+    # budget from $COVPROOF_CHECK_PROFILE (fast by default, deep for nightly runs).
+    result = assert_guarantees(REF, properties=("COL",), options=SMALL)
+    assert result.tried == current_profile().examples
+    assert [s.code for s in result.stats] == ["COL"]  # only the checker asked for ran
+    with pytest.raises(AssertionError, match="COV violated"):
+        assert_guarantees(NAIVE, properties=("COV",), options=SMALL, examples=3, shrink_budget=2)

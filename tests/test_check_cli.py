@@ -49,6 +49,7 @@ def test_a_counterexample_exits_1_and_writes_its_files(
         "7",
         "--jobs",
         "1",
+        "--no-bounds",
     ]
     code, out, _ = run([*common, "--out", str(tmp_path / "a")], capsys)
     assert code == 1
@@ -76,6 +77,7 @@ def test_nothing_found_exits_0_and_says_it_is_not_a_proof(
     )
     assert code == 0
     assert "No counterexample" in out and "evidence, not proof" in out and "8 examples" in out
+    assert "PRM preconditions: holds" in out  # checked first, from the parameters alone
     assert not (tmp_path / "r").exists()
 
 

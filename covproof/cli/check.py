@@ -197,6 +197,12 @@ def print_result(result: CampaignResult, prm: object | None, console: Console) -
     help="Evaluations the shrinker may spend (0: no shrinking).",
 )
 @click.option(
+    "--bounds/--no-bounds",
+    default=True,
+    show_default=True,
+    help="Print the paper's bounds for the parameter set first (a few seconds of sympy and cvxpy).",
+)
+@click.option(
     "--evaluator",
     default=None,
     metavar="MODULE:FUNCTION",
@@ -211,6 +217,7 @@ def command(
     out: Path,
     max_obstacles: int,
     shrink_budget: int,
+    bounds: bool,
     evaluator: str | None,
 ) -> None:
     """Search obstacle layouts for a counterexample to the paper's guarantees.
@@ -245,7 +252,8 @@ def command(
     executor = make_executor(jobs, address)  # an unreachable address fails here, before any work
     try:
         print_header(params, campaign, executor.describe(), console)
-        print_bounds_table(params, console)
+        if bounds:
+            print_bounds_table(params, console)
         prm = check_preconditions(params)
         if prm is not None:
             colour = {"holds": "green", "violated": "red"}.get(prm.verdict, "yellow")
