@@ -6,6 +6,7 @@
    (``simulate(params, layout, jump=False)``) on
    ``covproof.scenarios.benchmark_layout`` (reference setting, 4 strips x
    100 m, 10 obstacles): wall time, ratio, simulated seconds per wall second.
+   For context, the same comparison on ``figure4`` (one strip, one obstacle).
 2. Robot-steps per second during manoeuvres at N = 100: one wide strip with
    obstacles met early, fixed stepping; sampled steps x N / wall time.
 
@@ -31,7 +32,7 @@ import shapely
 from covproof.engine import simulate
 from covproof.layout import Layout, make_layout
 from covproof.params import Params
-from covproof.scenarios import benchmark_layout, regular_polygon
+from covproof.scenarios import benchmark_layout, figure4, regular_polygon
 from covproof.trace import Trace
 
 GOAL_BENCHMARK_SECONDS = 0.5
@@ -125,6 +126,12 @@ def main() -> None:
     jump = time_best("event-driven", lambda: simulate(params, layout), args.repeat)
     fixed = time_best("fixed stepping", lambda: simulate(params, layout, jump=False), args.repeat)
     ratio = fixed.seconds / jump.seconds
+    # A run that finishes, for context while the benchmark scenario may not.
+    small = figure4(params)
+    jump4 = time_best("figure4 event-driven", lambda: simulate(params, small), args.repeat)
+    fixed4 = time_best(
+        "figure4 fixed stepping", lambda: simulate(params, small, jump=False), args.repeat
+    )
 
     big = Params(N=100, time_factor=args.time_factor_n100)
     wide = wide_strip(big)
@@ -142,7 +149,7 @@ def main() -> None:
             f"{t.sim_per_wall:.1f}",
             t.end,
         )
-        for t in (jump, fixed, many)
+        for t in (jump, fixed, jump4, fixed4, many)
     ]
     head = ("run", "wall s", "samples", "simulated s", "sim s / wall s", "end event")
     if args.markdown:
@@ -163,6 +170,9 @@ def main() -> None:
     print(
         f"event-driven vs fixed stepping: {ratio:.2f}x "
         f"(goal >= {GOAL_JUMP_RATIO:g}x: {verdict(ratio >= GOAL_JUMP_RATIO)})"
+    )
+    print(
+        f"figure4 (context): event-driven {fixed4.seconds / jump4.seconds:.2f}x faster than fixed stepping"
     )
     print(
         f"N = 100 manoeuvres: {robot_steps:.3g} robot-steps/s "
