@@ -142,7 +142,7 @@ class Campaign:
     seed: int = 0
     jobs: int | None = None
     address: str | None = None
-    batch_size: int = 4
+    batch_size: int = 2
     options: Any = None
     codes: tuple[str, ...] = SEARCH_CODES
     shrink_budget: int = DEFAULT_SHRINK_BUDGET

@@ -299,8 +299,16 @@ class LocalExecutor:
             handle.cancel()
 
     def close(self) -> None:
-        # Running batches finish (at most one batch of work each); queued ones are dropped.
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        # Nothing still running is needed (the driver has what it reads), and a
+        # simulation can take tens of seconds: stop the workers rather than wait.
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        terminate = getattr(self._pool, "terminate_workers", None)  # Python >= 3.14
+        if terminate is not None:
+            terminate()
+        else:
+            for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+                process.terminate()
+        self._pool.shutdown(wait=True)
 
     def describe(self) -> str:
         return f"{self.workers} local worker process{'es' if self.workers > 1 else ''} (spawn)"
