@@ -376,16 +376,19 @@ class Engine:
             desired = tg.desired.copy()
             f_seen = seen[slots, tg.followed]
             o_seen = np.where(tg.other >= 0, seen[slots, np.maximum(tg.other, 0)], False)
-            # Formation mode with one neighbour lost: follow the one still sensed.
+            # Formation mode with one neighbour not sensed: a hidden one is left
+            # out; one merely out of range counts where it was last heard of
+            # (else two robots cut off together would hold each other in place).
             one = (tg.other >= 0) & (f_seen != o_seen)
             for k in np.nonzero(one)[0]:
                 s = slots[k]
-                nb = tg.followed[k] if f_seen[k] else tg.other[k]
-                shift = (
-                    self.form.lateral if nb < s else -self.form.lateral,
-                    (1.0 if s % 2 else -1.0) * self.form.forward,
+                nb, gone = (
+                    (tg.followed[k], tg.other[k]) if f_seen[k] else (tg.other[k], tg.followed[k])
                 )
-                desired[k] = predicted[nb] + shift
+                desired[k] = predicted[nb] + self.formation_shift(s, nb)
+                if not self.is_hidden(s, gone):
+                    from_gone = self.dead_reckon(s, gone) + self.formation_shift(s, gone)
+                    desired[k] = 0.5 * (desired[k] + from_gone)
             if p.middle_wall_follow == "until-meet":
                 self.seek_partners(structure, slots, desired, f_seen)
             # Condition 3 of §2.2 is a neighbour hidden by an obstacle; one that is
@@ -484,12 +487,24 @@ class Engine:
         blocked, _ = self.world.blocked_segments(self.pos[[s]], where)
         return bool(blocked[0])
 
-    def relayed_target(self, s: int, nb: int, tg, k: int) -> np.ndarray:
-        """Desired position from the neighbour's last relayed position."""
-        # Dead reckoning: the group advances along y at no more than v, so the
-        # neighbour is assumed to have moved on at v since it was last heard of.
+    def formation_shift(self, s: int, nb: int) -> tuple[float, float]:
+        """Where the preferred formation puts slot ``s`` relative to neighbour ``nb``."""
+        sign = 1.0 if s % 2 else -1.0
+        return (self.form.lateral if nb < s else -self.form.lateral, sign * self.form.forward)
+
+    def dead_reckon(self, s: int, nb: int) -> np.ndarray:
+        """Where ``s`` believes ``nb`` is now, from what it last heard of it.
+
+        The group advances along y at no more than v, so the neighbour is
+        assumed to have moved on at v since, up to the strip end.
+        """
         base = self.mem.info_pos[s, nb] + (0.0, self.p.v * (self.t - self.mem.info_t[s, nb]))
         base[1] = min(base[1], self.length)
+        return base
+
+    def relayed_target(self, s: int, nb: int, tg, k: int) -> np.ndarray:
+        """Desired position from the neighbour's last relayed position."""
+        base = self.dead_reckon(s, nb)
         shift = np.asarray(tg.desired[k]) - (self.pos[nb] + self.vel[nb] * self.p.dt)
         return base + shift
 
