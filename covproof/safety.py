@@ -23,6 +23,7 @@ def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np
     moves[over] *= (cap / lengths[over])[:, None]
     gap = p.robot_diameter * (1 + 1e-6) + 1e-6
     clear = p.robot_radius * (1 + 1e-6) + 1e-6
+    wanted = np.hypot(moves[:, 0], moves[:, 1])
     for _ in range(8):
         hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
         moves[hit] = 0.0
@@ -34,6 +35,8 @@ def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np
             n /= max(float(np.hypot(*n)), 1e-12)
             moves[i] -= max(0.0, float(moves[i] @ n)) * n
             moves[j] += max(0.0, float(-(moves[j] @ n))) * n
+            for r, sign in ((i, 1.0), (j, -1.0)):
+                give_way(pos, moves, world, r, sign * n, wanted[r])
     # Still in conflict after bending: the robots involved wait a period.
     hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
     moves[hit] = 0.0
@@ -56,3 +59,23 @@ def closest_approach(pos: np.ndarray, moves: np.ndarray) -> np.ndarray:
     dmin = np.hypot(closest[..., 0], closest[..., 1])
     np.fill_diagonal(dmin, np.inf)
     return dmin
+
+
+def give_way(
+    pos: np.ndarray, moves: np.ndarray, world: World, r: int, towards: np.ndarray, wanted: float
+) -> None:
+    """A robot stopped head-on by another steps aside, away from the nearest obstacle.
+
+    Robots meeting on an obstacle's edge from opposite sides would otherwise
+    block each other for ever. The step is square to the line between them,
+    so it never brings them closer.
+    """
+    if wanted <= 0.0 or float(np.hypot(*moves[r])) > 0.2 * wanted:
+        return
+    side = np.array([-towards[1], towards[0]])
+    _, idx = world.nearest(pos[[r]])
+    if idx[0] >= 0:
+        near = world.nearest_points(pos[[r]], idx)[0]
+        if float((pos[r] - near) @ side) < 0.0:
+            side = -side
+    moves[r] = side * 0.5 * wanted
