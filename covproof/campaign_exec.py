@@ -38,7 +38,15 @@ BUFFER_BYTES = 2048
 #: Seconds to wait for a Dask scheduler before calling the address unreachable.
 CONNECT_TIMEOUT = 5.0
 
+#: Address-space limit of each local worker process, MiB. A layout that makes
+#: the engine allocate without bound (one took 17 GB) then raises MemoryError
+#: in its worker, an ERR counterexample, instead of exhausting the machine.
+WORKER_MEMORY_MB = 4096
+
 Evaluator = Callable[[Params, Layout], tuple[Verdict, ...]]
+
+#: The error text of an example that exhausted its worker's memory.
+MEMORY_ERROR = "MemoryError: the evaluation exceeded the worker's memory limit"
 
 
 @dataclass(frozen=True, slots=True)
@@ -189,6 +197,8 @@ def evaluate_index(spec: SearchSpec, index: int) -> ExampleResult:
     t0 = time.perf_counter()
     try:
         verdicts = spec.evaluator(spec.params, layout)
+    except MemoryError:
+        return ExampleResult(index, error=MEMORY_ERROR, seconds=time.perf_counter() - t0)
     except Exception:
         return ExampleResult(
             index, error=traceback.format_exc(limit=8)[-4000:], seconds=time.perf_counter() - t0
@@ -253,18 +263,39 @@ class InlineExecutor:
         return "in-process"
 
 
-class LocalExecutor:
-    """``jobs`` spawned worker processes (spawn, never fork: see the module doc)."""
+def limit_memory(megabytes: int | None) -> None:
+    """Cap this process's address space (a worker initializer); ``None``: no cap."""
+    if megabytes is None:
+        return
+    import resource
 
-    def __init__(self, jobs: int) -> None:
+    _soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = megabytes * 1024 * 1024
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+
+
+class LocalExecutor:
+    """``jobs`` spawned worker processes (spawn, never fork: see the module doc).
+
+    Each worker's address space is capped at ``memory_mb`` MiB (``None``: no
+    cap), so a runaway simulation fails its example with MemoryError.
+    """
+
+    def __init__(self, jobs: int, memory_mb: int | None = WORKER_MEMORY_MB) -> None:
         if jobs < 1:
             raise InputError("--jobs", f"{jobs} worker processes", fix="use --jobs 1 or more")
         self.workers = jobs
+        self.memory_mb = memory_mb
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
         pool = ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=limit_memory,
+            initargs=(self.memory_mb,),
         )
         # A worker that cannot even start (a script without the
         # ``if __name__ == "__main__":`` guard re-runs itself in every spawned
@@ -372,10 +403,15 @@ class DaskExecutor:
         return f"Dask cluster at {self.address} ({self.workers} worker thread{'s' if self.workers > 1 else ''})"
 
 
-def make_executor(jobs: int | None = None, address: str | None = None) -> Executor:
-    """The executor for ``--jobs`` / ``--address``: Dask if an address is given, else local workers."""
+def make_executor(
+    jobs: int | None = None, address: str | None = None, memory_mb: int | None = WORKER_MEMORY_MB
+) -> Executor:
+    """The executor for ``--jobs`` / ``--address``: Dask if an address is given, else local workers.
+
+    ``memory_mb`` caps each local worker (Dask workers have their own limits).
+    """
     if address is not None:
         return DaskExecutor(address)
     if jobs is None:
         jobs = os.cpu_count() or 1
-    return LocalExecutor(jobs)
+    return LocalExecutor(jobs, memory_mb)

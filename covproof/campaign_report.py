@@ -128,11 +128,15 @@ def write_counterexample(result: CampaignResult, out_dir: str | Path) -> ReportF
     write_json_atomic(layout_path, jsonable(layout.to_geojson()))
     write_text_atomic(params_path, params_to_toml(campaign.params))
     trace_path = svg_path = None
-    try:
-        trace, verdicts = replay(campaign.params, layout, campaign.evaluator)
-    except Exception as exc:  # ERR counterexamples raise here by definition
-        trace, verdicts = None, ()
-        notes.append(f"replay raised {type(exc).__name__}: {exc}")
+    trace, verdicts = None, ()
+    if cx.shrink_note.startswith("not shrunk"):
+        # It killed or exhausted its worker: replaying it here would do the same to us.
+        notes.append(f"no replay: {cx.shrink_note.removeprefix('not shrunk: ')}")
+    else:
+        try:
+            trace, verdicts = replay(campaign.params, layout, campaign.evaluator)
+        except Exception as exc:  # ERR counterexamples raise here by definition
+            notes.append(f"replay raised {type(exc).__name__}: {exc}")
     if trace is not None:
         from covproof.trace import save_trace
 

@@ -21,6 +21,7 @@ from collections.abc import Callable
 
 from covproof.campaign import Counterexample, evaluate_layout, uses_engine
 from covproof.campaign_exec import (
+    MEMORY_ERROR,
     ExampleResult,
     SearchSpec,
     example_buffer,
@@ -116,8 +117,15 @@ def shrink_failure(
     buffer = example_buffer(spec.seed, failing.index)
     original = layout_decoder(spec.params, spec.options)(buffer)
     assert original is not None, "a failing example always decodes"
-    if budget <= 0 or (failing.error or "").startswith("the worker process died"):
-        why = "shrinking off" if budget <= 0 else "not shrunk: it kills its worker process"
+    error = failing.error or ""
+    if budget <= 0 or error.startswith(("the worker process died", MEMORY_ERROR)):
+        # Shrinking runs on the driver, without the workers' memory cap: an
+        # example that kills or exhausts its worker would do the same here.
+        why = "shrinking off"
+        if error.startswith("the worker process died"):
+            why = "not shrunk: it kills its worker process"
+        elif error.startswith(MEMORY_ERROR):
+            why = "not shrunk: it exhausts its worker's memory"
         return Counterexample(failing.index, code, original, original, message, 0, why)
 
     from hypothesis import HealthCheck, Phase, Verbosity, given, seed, settings

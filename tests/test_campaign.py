@@ -190,6 +190,30 @@ def test_an_example_that_always_kills_its_worker_is_isolated_as_err() -> None:
     assert len(result.worker_deaths) >= 3  # twice as a batch, once alone
 
 
+def hogs_memory(params: Params, layout: Layout) -> tuple[Verdict, ...]:
+    if len(layout.obstacles) >= 2:
+        bytearray(8 * 1024**3)  # fails at once under the worker's 3 GiB cap
+    return (Verdict("COV", "holds", margin=1.0),)
+
+
+def test_a_runaway_evaluation_hits_the_memory_cap_and_is_an_err_counterexample(
+    tmp_path: Path,
+) -> None:
+    campaign = fake_campaign(evaluator=hogs_memory, examples=40)
+    decode = layout_decoder(P, campaign.spec().options)
+    first = next(i for i in range(40) if len(decode(example_buffer(7, i)).obstacles) >= 2)
+    executor = LocalExecutor(1, memory_mb=3072)
+    try:
+        result = run_campaign(campaign, executor=executor)
+    finally:
+        executor.close()
+    cx = result.counterexample
+    assert cx is not None and cx.code == "ERR" and cx.index == first and "memory" in cx.message
+    assert "exhausts" in cx.shrink_note and not result.worker_deaths
+    files = write_counterexample(result, tmp_path)  # must not replay it in this process
+    assert files.trace is None and any("no replay" in n for n in files.notes)
+
+
 def test_same_counterexample_on_a_dask_local_cluster() -> None:
     distributed = pytest.importorskip("distributed")
     expected = signature(run_campaign(fake_campaign(), executor=InlineExecutor()))

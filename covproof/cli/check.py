@@ -38,7 +38,7 @@ from covproof.campaign import (
     check_preconditions,
     run_campaign,
 )
-from covproof.campaign_exec import make_executor
+from covproof.campaign_exec import WORKER_MEMORY_MB, make_executor
 from covproof.errors import InputError
 from covproof.params import Params, load_params
 
@@ -197,6 +197,14 @@ def print_result(result: CampaignResult, prm: object | None, console: Console) -
     help="Evaluations the shrinker may spend (0: no shrinking).",
 )
 @click.option(
+    "--worker-memory",
+    type=click.IntRange(min=256),
+    default=WORKER_MEMORY_MB,
+    show_default=True,
+    metavar="MB",
+    help="Address-space cap of each local worker; a layout that needs more is an ERR counterexample.",
+)
+@click.option(
     "--bounds/--no-bounds",
     default=True,
     show_default=True,
@@ -217,6 +225,7 @@ def command(
     out: Path,
     max_obstacles: int,
     shrink_budget: int,
+    worker_memory: int,
     bounds: bool,
     evaluator: str | None,
 ) -> None:
@@ -249,7 +258,9 @@ def command(
         shrink_budget=shrink_budget,
         **({"evaluator": load_evaluator(evaluator)} if evaluator else {}),
     )
-    executor = make_executor(jobs, address)  # an unreachable address fails here, before any work
+    executor = make_executor(
+        jobs, address, worker_memory
+    )  # an unreachable address fails here, before any work
     try:
         print_header(params, campaign, executor.describe(), console)
         if bounds:
