@@ -607,6 +607,10 @@ class Engine:
         p = self.p
         rate = p.stretch_rate * p.dt
         for s in range(p.N):
+            if not self.mem.know[s].active:
+                self.mem.info_angle[s, s] = self.form.angle  # joined: the preferred link
+                self.angle_emitted.pop(s, None)
+                continue
             structure = self.structure_of(s)
             iv = structure.interval(s)
             current = self.mem.info_angle[s, s]
