@@ -210,7 +210,8 @@ class Engine:
 
     # ---------------------------------------------------------- sensing & talk
     def structure_of(self, slot: int) -> Structure:
-        return derive_structure(self.p.N, self.mem.know[slot].active)
+        know = self.mem.know[slot]
+        return derive_structure(self.p.N, know.active, know.released)
 
     def add_fact(self, slot: int, know: Knowledge) -> None:
         self.mem.know[slot] = self.mem.know[slot].merge(know)
@@ -598,9 +599,30 @@ class Engine:
         # Like a middle robot (§2.4) it waits at the back of the obstacle for
         # its neighbour from the other half instead of circling the obstacle.
         cx, cy = self.world.centroids[ob]
-        return limit_step(
+        move = limit_step(
             self.pos[s], move, math.inf, self.pos[nb], self.p.s_r - 0.1, (cx, cy, direction)
         )
+        if not move.any() and self.pos[s, 1] > cy and not self.sees_own(s, iv):
+            # Waiting at the back with nobody of its subgroup in sight: the
+            # others went on. It gives the leader role up and follows them.
+            split = next(sp for sp in self.mem.know[s].active if sp.made_leader == s)
+            self.add_fact(s, Knowledge(released=frozenset({split.ident})))
+            self.emit("leader_released", [s], follows=int(self.slot_robot[nb]), reason="alone")
+        return move
+
+    def sees_own(self, s: int, iv) -> bool:
+        """Does ``s`` sense any other robot of its subgroup?"""
+        others = [r for r in range(iv.a, iv.b + 1) if r != s]
+        if not others:
+            return False
+        ends = self.pos[others]
+        near = np.hypot(*(ends - self.pos[s]).T) <= self.p.s_r
+        if not near.any():
+            return False
+        idx = np.nonzero(near)[0]
+        starts = np.repeat(self.pos[[s]], len(idx), axis=0)
+        blocked, _ = self.world.blocked_segments(starts, ends[idx])
+        return bool((~blocked).any())
 
     def publish_angles(self) -> None:
         """§2.4: the middle robot of a split subgroup stretches it as far as needed."""

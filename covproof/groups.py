@@ -42,12 +42,16 @@ class Knowledge:
     splits: frozenset[Split] = frozenset()
     rejoined: frozenset[int] = frozenset()
     passed: frozenset[int] = frozenset()  # obstacles whose split has rejoined
+    released: frozenset[int] = frozenset()  # nested splits whose made leader gave up
 
     def merge(self, other: Knowledge) -> Knowledge:
         if other is self or other == self:
             return self
         return Knowledge(
-            self.splits | other.splits, self.rejoined | other.rejoined, self.passed | other.passed
+            self.splits | other.splits,
+            self.rejoined | other.rejoined,
+            self.passed | other.passed,
+            self.released | other.released,
         )
 
     @property
@@ -120,13 +124,15 @@ def split_pair(a: int, b: int) -> tuple[int, int] | None:
 
 
 @lru_cache(maxsize=4096)
-def derive_structure(n: int, active: tuple[Split, ...]) -> Structure:
+def derive_structure(
+    n: int, active: tuple[Split, ...], released: frozenset[int] = frozenset()
+) -> Structure:
     """Subgroups, anchors and made leaders implied by the active splits."""
     by_id = {s.ident: s for s in active}
     made = {
         s.made_leader: s.lead_obstacle
         for s in active
-        if s.made_leader is not None and s.parent in by_id
+        if s.made_leader is not None and s.parent in by_id and s.ident not in released
     }
     cuts = sorted(active, key=lambda s: s.low)
     intervals: list[Interval] = []
