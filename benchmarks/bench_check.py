@@ -27,6 +27,8 @@ import os
 import time
 from typing import Any
 
+from covproof.generators import LayoutOptions
+
 from covproof.campaign import Campaign, evaluate_layout, run_campaign
 from covproof.campaign_exec import BatchTask, DaskExecutor, LocalExecutor
 from covproof.layout import Layout
@@ -63,7 +65,11 @@ def timed(campaign: Campaign, executor: Any) -> tuple[float, float]:
     executor.result(executor.submit(BatchTask(campaign.spec(), -1, 0, 1)))
     startup = time.perf_counter() - t0
     result = run_campaign(campaign, executor=executor)
-    assert result.counterexample is None and result.tried == campaign.examples
+    if result.counterexample is not None:  # only ERR stops a campaign with codes=()
+        cx = result.counterexample
+        print(
+            f"  (stopped at example {cx.index}: {cx.code}; rate over the {result.tried} examples done)"
+        )
     return startup, result.examples_per_second
 
 
@@ -79,6 +85,7 @@ def main() -> None:
         "--ms", type=float, default=SYNTHETIC_MS, help="CPU ms per synthetic example"
     )
     parser.add_argument("--no-dask", action="store_true")
+    parser.add_argument("--strips", type=int, default=1, help="strips per generated field (1 or 2)")
     args = parser.parse_args()
 
     evaluator = evaluate_layout if args.evaluator == "engine" else _Synthetic(args.ms)
@@ -88,6 +95,8 @@ def main() -> None:
         seed=args.seed,
         batch_size=args.batch_size,
         codes=(),  # nothing stops the search: every run evaluates all examples
+        options=LayoutOptions(strips=(args.strips, args.strips)),
+        shrink_budget=0,
         evaluator=evaluator,
     )
     load_before = os.getloadavg()[0]
