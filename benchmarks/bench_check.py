@@ -60,9 +60,19 @@ class _Synthetic:
 
 
 def timed(campaign: Campaign, executor: Any) -> tuple[float, float]:
-    """Warm the executor with one example, then time the campaign: ``(start-up s, examples/s)``."""
+    """Warm every worker with one example, then time the campaign: ``(start-up s, examples/s)``.
+
+    A worker's first example also imports hypothesis and builds the layout
+    strategy (about a second); warming only one worker would leave that cost
+    of the others inside the timed run.
+    """
     t0 = time.perf_counter()
-    executor.result(executor.submit(BatchTask(campaign.spec(), -1, 0, 1)))
+    spec = campaign.spec()
+    handles = [
+        executor.submit(BatchTask(spec, -1 - k, k, k + 1)) for k in range(2 * executor.workers)
+    ]
+    for handle in handles:
+        executor.result(handle)
     startup = time.perf_counter() - t0
     result = run_campaign(campaign, executor=executor)
     if result.counterexample is not None:  # only ERR stops a campaign with codes=()
