@@ -56,11 +56,13 @@ def preferred_formation(params: Params, width: float) -> Formation:
     n = params.N
     d = params.d
     spacing = width / max(n - 1, 1)
-    if params.zigzag == "keep-d":
-        lateral = min(spacing, d / math.sqrt(2.0))
+    # A strip wider than the pi/4 zigzag (spacing > d/sqrt 2) is spanned by
+    # opening the links towards a line, at length d (§2.4: "forming a line with
+    # the angles ... equal to pi/2"); only past spacing d do leaders take slack.
+    lateral = min(spacing, d)
+    if params.zigzag == "keep-d" or spacing > d / math.sqrt(2.0):
         length = d
     else:
-        lateral = min(spacing, d / math.sqrt(2.0))
         length = lateral * math.sqrt(2.0)
     angle = math.asin(min(lateral / length, 1.0))
     forward = math.sqrt(max(length * length - lateral * lateral, 0.0))

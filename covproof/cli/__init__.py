@@ -53,7 +53,11 @@ def cli() -> None:
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI, mapping input errors to exit status 2."""
     try:
-        cli.main(args=argv, prog_name="covproof", standalone_mode=False)
+        # Outside standalone mode click returns a command's exit code instead
+        # of exiting with it.
+        status = cli.main(args=argv, prog_name="covproof", standalone_mode=False)
+        if isinstance(status, int) and status:
+            sys.exit(status)
     except InputError as exc:
         click.echo(f"covproof: error: {exc.one_line()}", err=True)
         sys.exit(2)
