@@ -256,9 +256,8 @@ def test_svg_unavailable_fails_before_simulating(
     reason="covproof.properties.check_all or covproof.cli.verify is not there yet",
 )
 def test_real_verify_on_figure7(capsys: pytest.CaptureFixture[str]) -> None:
-    from covproof.properties import check_all
-
     from covproof.cli.verify import exit_status
+    from covproof.properties import check_all
 
     code, out, _ = run_cli(["simulate", "--scenario", "figure7", "--verify"], capsys)
     expected = exit_status(list(check_all(simulate(Params(), figure7(Params())))))
