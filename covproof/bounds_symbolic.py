@@ -305,16 +305,19 @@ class FormationForms:
 
 def formation_forms(params: Params) -> FormationForms:
     """The worst link of :func:`covproof.formation.preferred_formation` in closed form."""
-    half = d / sp.sqrt(2)
+    # Links keep pi/4 ('keep-angle') up to a lateral spacing of d/sqrt 2, then
+    # open towards a line at length d; past spacing d the leader links take
+    # the slack (formation.py).
+    wide = params.width / max(params.N - 1, 1) > params.d / math.sqrt(2.0)
     if params.N == 2:
-        lat = sp.Min(W, half)
-        fwd = sp.sqrt(d**2 - lat**2) if params.zigzag == "keep-d" else lat
+        lat = sp.Min(W, d)
+        fwd = sp.sqrt(d**2 - lat**2) if params.zigzag == "keep-d" or wide else lat
         return FormationForms("pair", W, sp.sqrt(W**2 + fwd**2), fwd)
     spacing = W / (N - 1)
-    if params.width / (params.N - 1) > params.d / math.sqrt(2.0):
-        slack = (W - (N - 3) * half) / 2
-        return FormationForms("slack", slack, sp.sqrt(slack**2 + half**2), half)
-    if params.zigzag == "keep-d":
+    if params.width / (params.N - 1) > params.d:
+        slack = (W - (N - 3) * d) / 2
+        return FormationForms("slack", sp.Max(slack, d), sp.Max(slack, d), sp.Integer(0))
+    if params.zigzag == "keep-d" or wide:
         return FormationForms("no-slack", spacing, d, sp.sqrt(d**2 - spacing**2))
     return FormationForms("no-slack", spacing, sp.sqrt(2) * spacing, spacing)
 

@@ -91,7 +91,9 @@ def test_naive_strip_width_violates_the_half_group_span(naive: dict) -> None:
     assert row.verdict == "violated"
     assert row.margin == pytest.approx(13.2 - 29.7, abs=1e-9)
     assert naive["stretched_span"].verdict == "violated"
-    assert naive["formation_link"].verdict == "violated"  # leader links take 6.7 m of slack
+    # The whole group spans (N-1)d as a line of links d = s_r: exactly on the limit.
+    assert naive["formation_link"].verdict == "boundary"
+    assert naive["formation_link"].value == pytest.approx(3.3)
     assert naive["obstacle_limit"].verdict == "violated"
     assert math.isnan(naive["obstacle_limit"].value)
     assert has_violation(naive.values())
