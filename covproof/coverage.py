@@ -6,11 +6,14 @@ certification is sound in both directions:
 
 * **holds** only when free space lies inside an *inner* polygonal
   approximation of that union: every robot's path is simplified with a
-  checked error ``e`` (:mod:`covproof.coverage_simplify`) and buffered at
+  measured error ``e`` (:mod:`covproof.coverage_simplify`) and buffered at
   radius ``r - m - e - delta``, where ``m`` is the slack being certified and
-  ``delta`` absorbs GEOS's buffer error (its vertices lie on the circle, so
-  the polygon is inscribed, but it can exceed the radius by a few hundredths
-  of a millimetre on dense zigzags);
+  ``delta`` absorbs floating-point rounding. GEOS buffer vertices lie on the
+  circle (the polygon is inscribed), but GEOS first simplifies a buffer's
+  input line by up to 1 % of the radius, which on dense zigzags makes the
+  buffer exceed the radius (by 0.6 % measured). So the global pass gives GEOS
+  lines with no vertex that shallow (removed here, error measured), and the
+  later passes buffer two-point segments, which GEOS does not simplify;
 * **violated** only with a witness: a point strictly inside free space whose
   exact distance to every raw trajectory segment exceeds ``r``
   (:class:`~covproof.coverage_oracle.DistanceOracle`);
@@ -69,8 +72,18 @@ DEFAULT_STEPS: tuple[Step, ...] = (
     Step(0.0, 1e-6, 128),
 )
 
-#: GEOS buffer error allowance, relative to the radius (0.17 mm for s_t = 1.7 m).
-GEOS_ALLOWANCE = 1e-4
+#: GEOS deletes concave buffer-input vertices shallower than this fraction of
+#: the buffer distance (``BufferParameters`` simplify factor), checking only
+#: sampled vertices, which lets a buffer exceed its radius (0.6 % measured on
+#: dense zigzags). The global pass removes such vertices itself, with a 5 %
+#: cushion, and measures the error; later passes buffer two-point segments,
+#: which GEOS does not simplify.
+GEOS_SIMPLIFY_FACTOR = 0.01
+SAFE_DEPTH = 1.05 * GEOS_SIMPLIFY_FACTOR
+
+#: Radius reduction for floating-point rounding in buffering and overlays
+#: (relative; 17 micrometres for s_t = 1.7 m).
+GEOS_ALLOWANCE = 1e-5
 
 #: Probe passes are skipped when more than this fraction of free space is left.
 PROBE_SKIP = 0.01
@@ -202,7 +215,10 @@ def certify_coverage(
     # Pass 0: global.
     tick = time.perf_counter()
     first = steps[0]
-    simplified = simplify_paths(pos, first.eps * radius)
+    # No vertex shallower than GEOS's own input-simplification tolerance: GEOS
+    # then buffers the simplified paths exactly as given.
+    depth = SAFE_DEPTH * radius * (1.0 - first.slack)
+    simplified = simplify_paths(pos, first.eps * radius, min_depth=depth)
     chords = chords_of(pos, simplified)
     r0 = radius * (1.0 - first.slack) - simplified.max_error - delta
     covered = _union_in_order(
@@ -231,10 +247,10 @@ def certify_coverage(
         r_step = radius * (1.0 - step.slack)
         region = shapely.union_all(pieces)
         near = _chords_near(pos, chords, pieces, r_step)
-        geoms, err = _local_paths(pos, chords, near, step.eps * radius)
+        segs, err = _local_segments(pos, chords, near, step.eps * radius)
         r_buf = r_step - err - delta
-        if len(geoms):
-            cover = _union_in_order(shapely.buffer(geoms, r_buf, quad_segs=step.quad_segs))
+        if len(segs):
+            cover = shapely.union_all(shapely.buffer(segs, r_buf, quad_segs=step.quad_segs))
             region = shapely.difference(region, cover)
         used_radius = max(used_radius, r_buf)
         passes.append(_pass_record(step, r_buf, region, time.perf_counter() - tick))
@@ -306,10 +322,16 @@ def _chords_near(
     return np.unique(hits)
 
 
-def _local_paths(
+def _local_segments(
     pos: np.ndarray, chords: Chords, near: np.ndarray, eps: float
 ) -> tuple[np.ndarray, float]:
-    """Re-simplify, at ``eps``, the raw sub-paths of the chords ``near`` a region."""
+    """Re-simplify, at ``eps``, the raw sub-paths of the chords ``near`` a region.
+
+    Returns the simplified sub-paths as two-point segments (points for a
+    robot standing still) and the measured error. GEOS never simplifies a
+    two-point line before buffering it, so these buffers are exact
+    inscribed stadiums.
+    """
     if len(near) == 0:
         return np.empty(0, dtype=object), 0.0
     robot, a, b = chords.robot[near], chords.a[near], chords.b[near]
@@ -317,7 +339,7 @@ def _local_paths(
     order = np.lexsort((a, robot))
     robot, a, b = robot[order], a[order], b[order]
     new = np.ones(len(a), dtype=bool)
-    new[1:] = (robot[1:] != robot[:-1]) | (a[1:] > b[:-1])
+    new[1:] = (robot[1:] != robot[:-1]) | (a[1:] > np.maximum.accumulate(b)[:-1])
     g_robot = robot[new]
     g_a = a[new]
     g_b = np.maximum.reduceat(b, np.flatnonzero(new))
@@ -327,13 +349,15 @@ def _local_paths(
     rob = np.repeat(g_robot, counts)
     xs, ys = pos[j, rob, 0], pos[j, rob, 1]
     kept, err = simplify_flat(xs, ys, offs, eps)
-    cuts = np.searchsorted(kept, offs)
-    geoms = []
-    for g in range(len(g_robot)):
-        sel = kept[cuts[g] : cuts[g + 1]]
-        coords = np.column_stack([xs[sel], ys[sel]])
-        geoms.append(shapely.LineString(coords) if len(coords) > 1 else shapely.Point(coords[0]))
-    return np.array(geoms, dtype=object), err
+    group = np.searchsorted(offs, kept, side="right") - 1
+    same = group[1:] == group[:-1]
+    p0 = np.column_stack([xs[kept[:-1][same]], ys[kept[:-1][same]]])
+    p1 = np.column_stack([xs[kept[1:][same]], ys[kept[1:][same]]])
+    segs = list(shapely.linestrings(np.stack([p0, p1], axis=1))) if len(p0) else []
+    # A sub-path reduced to one vertex (a robot standing still) is a point.
+    alone = np.flatnonzero(np.bincount(group, minlength=len(g_robot)) == 1)
+    segs += list(shapely.points(np.column_stack([xs[offs[alone]], ys[offs[alone]]])))
+    return np.array(segs, dtype=object), err
 
 
 def _pieces(geom: BaseGeometry) -> np.ndarray:

@@ -46,10 +46,12 @@ class SimplifiedPaths:
     keep
         Sorted indices (into the raw ``(K,)`` sample axis) kept for each robot.
     eps
-        The certified bound: every point of a simplified path is within
-        ``eps`` of its raw path (checked, see the module docstring).
+        The tolerance asked for.
     max_error
-        The largest raw-vertex-to-chord distance actually met (<= ``eps``).
+        The certified bound, measured: every raw vertex is within it of the
+        chord replacing it, hence (module lemma) every chord and its raw
+        sub-path are within it of each other. At most ``eps`` unless shallow
+        vertices were removed too.
     """
 
     keep: tuple[np.ndarray, ...]
@@ -74,7 +76,7 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     return np.hypot(d[..., 0], d[..., 1])
 
 
-def simplify_paths(paths: np.ndarray, eps: float) -> SimplifiedPaths:
+def simplify_paths(paths: np.ndarray, eps: float, min_depth: float = 0.0) -> SimplifiedPaths:
     """Douglas-Peucker every robot's path with a checked error bound ``eps``.
 
     Parameters
@@ -84,6 +86,10 @@ def simplify_paths(paths: np.ndarray, eps: float) -> SimplifiedPaths:
     eps
         Largest allowed distance from a dropped raw vertex to its chord (m).
         ``eps = 0`` keeps every vertex except exact consecutive duplicates.
+    min_depth
+        If positive, also drop interior vertices closer than this to the
+        segment joining their neighbours (GEOS-safe lines, see
+        :func:`_remove_shallow`); the measured error may then exceed ``eps``.
 
     Returns
     -------
@@ -102,7 +108,7 @@ def simplify_paths(paths: np.ndarray, eps: float) -> SimplifiedPaths:
     xs = np.ascontiguousarray(pts[:, :, 0].T).ravel()
     ys = np.ascontiguousarray(pts[:, :, 1].T).ravel()
     bounds = np.arange(n_robots + 1) * k_samples
-    kept, max_err = simplify_flat(xs, ys, bounds, eps)
+    kept, max_err = simplify_flat(xs, ys, bounds, eps, min_depth)
     robot_of = kept // k_samples
     cuts = np.searchsorted(robot_of, np.arange(n_robots + 1))
     raw = kept - robot_of * k_samples
@@ -111,14 +117,16 @@ def simplify_paths(paths: np.ndarray, eps: float) -> SimplifiedPaths:
 
 
 def simplify_flat(
-    xs: np.ndarray, ys: np.ndarray, bounds: np.ndarray, eps: float
+    xs: np.ndarray, ys: np.ndarray, bounds: np.ndarray, eps: float, min_depth: float = 0.0
 ) -> tuple[np.ndarray, float]:
     """Simplify several concatenated paths; ``bounds`` delimits them (``[0, ..., n]``).
 
     Returns the kept flat indices (every path's first and last vertex, no
     consecutive exact duplicate) and the largest vertex-to-chord distance
-    met, which is <= ``eps`` and bounds the distance between each chord and
-    its raw sub-path both ways.
+    met, which bounds the distance between each chord and its raw sub-path
+    both ways. It is <= ``eps`` when ``min_depth`` is 0; otherwise every
+    interior vertex is also at least ``min_depth`` from the segment joining
+    its neighbours (see :func:`_remove_shallow`) and the error may grow.
     """
     n = len(xs)
     if n == 0:
@@ -142,10 +150,16 @@ def simplify_flat(
         # Half the budget to Douglas-Peucker, half to merging close vertices;
         # the error is then measured over every chord, not assumed.
         seeds = _seed_breakpoints(fx, fy, fb)
-        kept, max_err = _douglas_peucker_levels(fx, fy, seeds, 0.5 * eps)
+        dp, max_err = _douglas_peucker_levels(fx, fy, seeds, 0.5 * eps)
         forced = np.unique(np.concatenate((fb[:-1], fb[1:] - 1)))
-        kept, ma, mb = _merge_close(fx, fy, kept, forced, 0.5 * eps)
-        max_err = max(max_err, chord_errors(fx, fy, ma, mb))
+        kept = _merge_close(fx, fy, dp, forced, 0.5 * eps)
+        if min_depth > 0.0:
+            kept = _remove_shallow(fx, fy, kept, forced, min_depth)
+        # Measure every chord that replaced more than one Douglas-Peucker chord.
+        a, b = kept[:-1], kept[1:]
+        nxt = np.searchsorted(dp, a) + 1
+        changed = dp[np.minimum(nxt, len(dp) - 1)] != b
+        max_err = max(max_err, chord_errors(fx, fy, a[changed], b[changed]))
     out = kept if index is None else index[kept]
     return out.astype(np.intp, copy=False), float(max_err)
 
@@ -226,32 +240,57 @@ def chord_errors(fx: np.ndarray, fy: np.ndarray, a: np.ndarray, b: np.ndarray) -
     return float(dist.max())
 
 
+def _alternate(flags: np.ndarray) -> np.ndarray:
+    """Every other element of each run of True (the first, third, ...)."""
+    order = np.arange(len(flags))
+    run_start = flags & ~np.concatenate(([False], flags[:-1]))
+    pos_in_run = order - np.maximum.accumulate(np.where(run_start, order, 0))
+    return flags & (pos_in_run % 2 == 0)
+
+
 def _merge_close(
     fx: np.ndarray, fy: np.ndarray, kept: np.ndarray, forced: np.ndarray, eta: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> np.ndarray:
     """Drop kept vertices within ``eta`` of the previous kept one.
 
     GEOS slows down sharply on vertices much closer than the buffer radius.
     Every other vertex of a run of close ones goes (never two neighbours, never
-    a path end). Returns the new kept indices and the new chords ``(a, b)``,
-    whose error the caller measures rather than assumes.
+    a path end); the caller measures the error this adds.
     """
-    empty = np.empty(0, dtype=kept.dtype)
     if len(kept) < 3 or eta <= 0.0:
-        return kept, empty, empty
+        return kept
     gap = np.hypot(np.diff(fx[kept]), np.diff(fy[kept]))
     close = np.zeros(len(kept), dtype=bool)
     close[1:] = gap <= eta
-    order = np.arange(len(kept))
-    run_start = close & ~np.concatenate(([False], close[:-1]))
-    pos_in_run = order - np.maximum.accumulate(np.where(run_start, order, 0))
-    drop = close & (pos_in_run % 2 == 0)
+    drop = _alternate(close)
     drop[0] = drop[-1] = False
     drop &= ~np.isin(kept, forced)
-    if not drop.any():
-        return kept, empty, empty
-    where = np.flatnonzero(drop)
-    return kept[~drop], kept[where - 1], kept[where + 1]
+    return kept[~drop]
+
+
+def _remove_shallow(
+    fx: np.ndarray, fy: np.ndarray, kept: np.ndarray, forced: np.ndarray, depth: float
+) -> np.ndarray:
+    """Drop interior vertices closer than ``depth`` to the segment joining their neighbours.
+
+    GEOS simplifies a buffer's input line itself, deleting concave vertices
+    shallower than 1 % of the buffer distance and checking only sampled
+    vertices; that makes its buffer exceed the radius (up to 0.6 % measured
+    on dense zigzags). A line with no vertex shallower than that tolerance
+    is buffered as given. Repeats until none is left; the caller measures
+    the error this adds.
+    """
+    keep = kept
+    while len(keep) >= 3:  # each round drops at least one vertex
+        p = np.column_stack([fx[keep], fy[keep]])
+        d = point_segment_distance(p[1:-1], p[:-2], p[2:])
+        shallow = np.zeros(len(keep), dtype=bool)
+        shallow[1:-1] = d < depth
+        shallow &= ~np.isin(keep, forced)
+        if not shallow.any():
+            break
+        keep = keep[~_alternate(shallow)]
+    return keep
 
 
 def _first_level(

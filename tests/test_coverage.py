@@ -168,3 +168,50 @@ def test_coverage_over_time_is_monotone_and_reaches_the_end() -> None:
     assert fr[-1] == pytest.approx(1.0)
     # Halfway through, the robot has sensed x <= 5 + ~1.5: a bit over half.
     assert 0.5 < fr[5] < 0.7
+
+
+def buffer_excess(line: np.ndarray, radius: float, quad_segs: int = 8) -> float:
+    """How far GEOS's buffer of ``line`` reaches beyond ``radius`` from it (vertices and edge midpoints)."""
+    ring = shapely.get_coordinates(
+        shapely.boundary(shapely.buffer(shapely.LineString(line), radius, quad_segs=quad_segs))
+    )
+    probes = np.concatenate([ring, 0.5 * (ring[1:] + ring[:-1])])
+    return float(brute_distance(probes, line[:, None, :]).max() - radius)
+
+
+def test_geos_trap_buffer_of_a_dense_zigzag_exceeds_its_radius_unless_deshallowed() -> None:
+    # A square wave of amplitude r/2 sampled every 1.5 mm: GEOS simplifies the
+    # buffer input (deleting concave vertices shallower than 1 % of r) and its
+    # buffer reaches about 2 mm beyond r = 0.5 m.
+    r = 0.5
+    t = np.arange(1018) * 0.0015
+    wave = np.column_stack([t, 0.25 * np.sign(np.sin(t / 0.0015 * 0.3))])
+    assert buffer_excess(wave, r) > 1e-3
+    # The global pass's lines: no vertex shallower than 1.05 % of r; exact buffer.
+    sp = simplify_paths(wave[:, None, :], 1e-2 * r, min_depth=1.05e-2 * r)
+    line = wave[sp.keep[0]]
+    assert buffer_excess(line, r) < 1e-9
+    # ... and its measured error covers the distance to the raw wave both ways.
+    u = np.linspace(0, 1, 5)[:, None, None]
+    dense = (line[:-1][None] * (1 - u) + line[1:][None] * u).reshape(-1, 2)
+    assert brute_distance(dense, wave[:, None, :]).max() <= sp.max_error + 1e-12
+
+
+def test_geos_trap_does_not_fool_the_certification() -> None:
+    # Even after an exact-up-to-1e-6 Douglas-Peucker, GEOS's buffer of this
+    # wave (whole line, radius r less 1e-4 r) covers a box whose points are
+    # 0.38 mm farther than r from the wave: trusting it would be a false holds.
+    r = 0.5
+    t = np.arange(1018) * 0.0015
+    wave = np.column_stack([t, 0.25 * np.sign(np.sin(t / 0.0015))])
+    sp = simplify_paths(wave[:, None, :], 1e-6 * r)
+    line = wave[sp.keep[0]]
+    trusting = shapely.buffer(shapely.LineString(line), r * (1 - 1e-4) - sp.max_error, quad_segs=32)
+    q = np.array([-0.4946583053964867, -0.15958085074055364])
+    free = shapely.box(*(q - 1e-5), *(q + 1e-5))
+    assert trusting.contains(free)
+    corners = np.array(free.exterior.coords)
+    assert (brute_distance(corners, wave[:, None, :]) > r + 3e-4).all()
+    res = certify_coverage(wave[:, None, :], free, r)
+    assert res.verdict == "violated"
+    assert brute_distance(np.array([res.worst.witness]), wave[:, None, :])[0] > r
