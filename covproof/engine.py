@@ -93,6 +93,7 @@ class Engine:
         self.events: list[Event] = []
         sweep = sum(self.length / params.v + s.width / params.v_max for s in self.strips)
         self.time_limit = params.time_factor * sweep + 120.0
+        self.stall_window = max(60.0, 20.0 * params.d / params.v)
         self.done = False
         self.next_split_id = 1
 
@@ -110,6 +111,8 @@ class Engine:
                     self.sweep_step()
                 if not self.done and self.is_strip_done():
                     self.end_strip()
+                elif not self.done:
+                    self.watch_progress()
             else:
                 self.transition_step()
         return Trace(
@@ -120,6 +123,20 @@ class Engine:
             events=tuple(self.events),
             strips=self.strips,
         )
+
+    def watch_progress(self) -> None:
+        """End the run with a ``stuck`` event once the group stops advancing.
+
+        Progress is the mean forward position of the robots; if it gains less
+        than 0.5 m in ``stall_window`` seconds some subgroup is stuck (STK), and
+        running on to the time limit would only cost time.
+        """
+        mean_y = float(self.pos[:, 1].mean())
+        if mean_y > self.best_progress + 0.5:
+            self.best_progress, self.progress_t = mean_y, self.t
+        elif self.t - self.progress_t > self.stall_window:
+            self.emit("stuck", range(self.p.N), reason=f"no progress for {self.stall_window:g} s")
+            self.done = True
 
     # ------------------------------------------------------------ strip set-up
     def enter_strip(self, k: int, world_pos: np.ndarray | None) -> None:
@@ -154,6 +171,7 @@ class Engine:
         front = self.form.forward
         self.cap = {s: self.length - (front - self.offsets[s, 1]) for s in (0, n - 1)}
         self.phase = "sweep"
+        self.best_progress, self.progress_t = float(self.pos[:, 1].mean()), self.t
 
     # ------------------------------------------------------------- recording
     def record(self) -> None:

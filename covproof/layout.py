@@ -149,6 +149,14 @@ def _check_polygon(poly: Polygon, source: str, label: str) -> None:
             field=label,
             fix="every coordinate must be a finite number",
         )
+    if not poly.is_empty and len(coords) >= 4 and not poly.is_valid:
+        reason = shapely.is_valid_reason(poly)
+        raise InputError(
+            source,
+            f"{label} is not a valid polygon: {reason}",
+            field=label,
+            fix="remove the self-intersection or repeated vertices",
+        )
     if poly.is_empty or len(coords) < 4 or poly.area <= 0.0:
         raise InputError(
             source,
@@ -159,14 +167,6 @@ def _check_polygon(poly: Polygon, source: str, label: str) -> None:
     if len(poly.interiors):
         raise InputError(
             source, f"{label} has holes", field=label, fix="obstacles and field are simple polygons"
-        )
-    if not poly.is_valid:
-        reason = shapely.is_valid_reason(poly)
-        raise InputError(
-            source,
-            f"{label} is not a valid polygon: {reason}",
-            field=label,
-            fix="remove the self-intersection or repeated vertices",
         )
 
 

@@ -9,6 +9,7 @@ are load errors.
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from dataclasses import asdict, dataclass, fields, replace
@@ -193,6 +194,7 @@ def params_from_mapping(data: dict[str, Any], source: str = "<mapping>") -> Para
         spec = SPEC_BY_KEY.get(key)
         if spec is None:
             close = [s.key for s in SPECS if s.key.lower() == str(key).lower()]
+            close = close or difflib.get_close_matches(str(key), [s.key for s in SPECS], n=1)
             hint = f"did you mean {close[0]!r}?" if close else f"known keys: {known}"
             raise InputError(source, f"unknown key {key!r}", field=key, fix=hint)
         values[key] = _check_value(spec, raw, source)

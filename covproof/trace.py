@@ -38,13 +38,12 @@ EVENT_KINDS: dict[str, str] = {
     "boundary_restored": "a leader returns to its strip boundary; robots = [leader]",
     "leader_speed_capped": "a leader would need more than v_max to keep its y-speed (§2.5); robots = [leader]; needed",
     "rejoin": "the split pair met in their desired relative position, 'passed' signal sent; robots = [j, j+1]; group = [a, b]",
-    "formation_restored": "every robot of a rejoined group is back within tolerance of the preferred formation; robots = [a, b]",
     "strip_end": "the formation reached the end of a strip; strip",
     "transition_start": "moving to the next strip (§2.6); strip = the next one",
     "transition_end": "the next strip starts; strip; heading (+1 or -1)",
     "finish": "the last strip is done; the run ends normally",
     "time_limit": "the simulated-time limit was reached: something is stuck; limit (s)",
-    "stuck": "a subgroup made no progress or exceeded the projection limit; robots; reason",
+    "stuck": "the group made no progress for a while (engine's stall window, 20 d / v and at least 60 s) or a leader exceeded the projection limit; the run ends; robots; reason",
 }
 
 

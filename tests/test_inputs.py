@@ -80,7 +80,8 @@ def collection(*features: dict[str, Any]) -> dict[str, Any]:
 BAD_PARAMS: dict[str, tuple[str, tuple[str, ...]]] = {
     "malformed-toml": ("N = [\n", ("not valid TOML",)),
     "unknown-key-did-you-mean": ("n = 10\n", ("unknown key 'n'", "did you mean 'N'")),
-    "unknown-key-typo": ("s_tt = 1.7\n", ("unknown key 's_tt'", "known keys")),
+    "unknown-key-typo": ("s_tt = 1.7\n", ("unknown key 's_tt'", "did you mean 's_t'")),
+    "unknown-key-far": ("speed = 1.0\n", ("unknown key 'speed'", "known keys")),
     "wrong-type-int": ('N = "ten"\n', ("N", "whole number")),
     "wrong-type-float": ('d = "3.3"\n', ("d", "must be a number")),
     "bool-is-not-a-number": ("v = true\n", ("v", "must be a number")),
