@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "verify": ("covproof.cli.verify", "Check every property on a trace."),
     "check": ("covproof.cli.check", "Search obstacle layouts for a counterexample."),
     "bounds": ("covproof.cli.bounds", "The paper's bounds, derived, for a parameter set."),
+    "report": ("covproof.cli.report", "Write the HTML report of a trace."),
 }
 
 

@@ -1,0 +1,51 @@
+"""``covproof report``: one HTML page per trace, exit status as ``verify``."""
+
+from __future__ import annotations
+
+import functools
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from covproof.cli import main
+from covproof.engine import simulate
+from covproof.params import Params
+from covproof.properties import check_all
+from covproof.scenarios import figure7
+from covproof.trace import save_trace
+
+
+@functools.cache
+def empty_run():
+    p = Params()
+    return simulate(p, figure7(p))
+
+
+def run_cli(args: list[str]) -> int:
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    return int(exc.value.code or 0)
+
+
+def test_report_writes_a_page_with_every_verdict(tmp_path):
+    trace = empty_run()
+    path = tmp_path / "t.json"
+    save_trace(trace, path)
+    out = tmp_path / "r.html"
+    code = run_cli(["report", str(path), "-o", str(out), "--no-bounds"])
+    verdicts = check_all(trace)
+    assert code == (0 if all(v.holds for v in verdicts) else 1)
+    page = out.read_text(encoding="utf-8")
+    ET.fromstring(page.removeprefix("<!DOCTYPE html>").strip())  # well-formed
+    for v in verdicts:
+        assert v.code in page
+    assert "<svg" in page
+
+
+def test_report_to_a_missing_folder_exits_2_and_writes_nothing(tmp_path, capsys):
+    path = tmp_path / "t.json"
+    save_trace(empty_run(), path)
+    out = tmp_path / "nowhere" / "r.html"
+    assert run_cli(["report", str(path), "-o", str(out)]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert not out.exists()
