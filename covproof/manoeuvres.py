@@ -1,0 +1,603 @@
+"""One control period of the sweep: every robot's decision, from what it senses and knows.
+
+:class:`Manoeuvres` holds the per-step behaviour of §2.2-§2.5 (detection and
+splits, meetings, followers and wall-following, stretching, made leaders,
+leaders on their boundaries and dead ends). The :class:`~covproof.engine.Engine`
+adds the run loop, jumping, recording and strip transitions; the state both
+use is set up in ``Engine.enter_strip``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from covproof.controller import (
+    BACKWARD_SLOPE,
+    CCW,
+    CW,
+    contour_step,
+    follower_targets,
+    is_leader_slot,
+    leader_speed,
+    limit_step,
+    needed_angle,
+    step_towards,
+)
+from covproof.groups import Knowledge, Split, Structure, derive_structure, split_pair
+from covproof.memory import sense_links
+from covproof.safety import make_safe
+
+
+@dataclass(slots=True)
+class LeaderState:
+    """Mutable state of a strip leader (slot 0 or N-1) within one strip."""
+
+    base_x: float
+    line_x: float
+    outward: float  # -1: the local-left leader projects to -x; +1: the right one
+    mode: str = "line"  # line | around | out
+    obstacle: int = -1
+    projections: dict[int, int] = field(default_factory=dict)
+    capped: bool = False
+
+
+class Manoeuvres:
+    """The robots' behaviour in one control period (mixed into the Engine)."""
+
+    def structure_of(self, slot: int) -> Structure:
+        know = self.mem.know[slot]
+        return derive_structure(self.p.N, know.active, know.released)
+
+    def add_fact(self, slot: int, know: Knowledge) -> None:
+        self.mem.know[slot] = self.mem.know[slot].merge(know)
+
+    # ------------------------------------------------------------ sweep step
+    def sweep_step(self) -> None:
+        p = self.p
+        seen = sense_links(self.pos, self.world, p.s_r)
+        self.mem.communicate(seen, self.pos, self.t)
+        changed = self.detect_obstacles()
+        changed |= self.detect_meetings(seen)
+        if changed and p.communication == "relay":
+            self.mem.communicate(seen, self.pos, self.t)
+        moves = np.zeros_like(self.pos)
+        self.move_followers(seen, moves)
+        self.move_leaders(moves)
+        self.publish_angles()
+        moves = make_safe(self.pos, moves, self.world, p)
+        self.advance(moves, p.dt)
+
+    def detect_obstacles(self) -> bool:
+        """§2.2: a robot sees an obstacle closer than d_o within (-gamma, gamma)."""
+        p = self.p
+        dist, idx = self.world.nearest(self.pos)
+        close = np.nonzero(dist < p.d_o)[0]
+        if len(close) == 0:
+            return False
+        near = self.world.nearest_points(self.pos[close], idx[close])
+        rel = near - self.pos[close]
+        bearing = np.arctan2(rel[:, 0], rel[:, 1])
+        changed = False
+        for k, s in enumerate(close.tolist()):
+            if abs(bearing[k]) >= p.gamma:
+                continue
+            changed |= self.react_to_obstacle(s, int(idx[s]), float(dist[s]), float(bearing[k]))
+        return changed
+
+    def react_to_obstacle(self, s: int, ob: int, dist: float, bearing: float) -> bool:
+        know = self.mem.know[s]
+        if ob in know.passed or any(sp.obstacle == ob for sp in know.active):
+            return False
+        structure = self.structure_of(s)
+        iv = structure.interval(s)
+        if iv.anchor != "both" and iv.obstacle == ob:
+            return False
+        parent = None
+        if iv.anchor != "both":
+            parent = next(sp for sp in know.active if sp.ident in (iv.split_left, iv.split_right))
+        pair = split_pair(iv.a, iv.b)
+        if pair is None:
+            key = (iv.a, iv.b, ob)
+            if key not in self.refused:
+                self.refused.add(key)
+                self.emit("split_refused", [iv.a, iv.b], obstacle=ob, size=iv.size)
+            return False
+        made = None if parent is None else iv.far_end
+        split = Split(
+            ident=self.next_split_id,
+            low=pair[0],
+            a=iv.a,
+            b=iv.b,
+            obstacle=ob,
+            depth=1 if parent is None else parent.depth + 1,
+            made_leader=made,
+            lead_obstacle=-1 if parent is None else parent.obstacle,
+            parent=-1 if parent is None else parent.ident,
+        )
+        self.next_split_id += 1
+        self.emit(
+            "obstacle_detected",
+            [s],
+            obstacle=ob,
+            distance=round(dist, 6),
+            bearing=round(bearing, 6),
+        )
+        if made is not None:
+            self.emit("made_leader", [made], obstacle=parent.obstacle)
+        self.emit(
+            "split",
+            list(pair),
+            group=sorted([int(self.slot_robot[iv.a]), int(self.slot_robot[iv.b])]),
+            obstacle=ob,
+            depth=split.depth,
+        )
+        self.add_fact(s, Knowledge(frozenset({split})))
+        return True
+
+    def detect_meetings(self, seen: np.ndarray) -> bool:
+        """§2.2: the split pair meets in its desired relative position -> 'passed'."""
+        tol = self.p.meet_tolerance
+        changed = False
+        for slot in range(self.p.N):
+            for sp in self.mem.know[slot].active:
+                lo, hi = sp.low, sp.low + 1
+                if slot != lo:
+                    continue
+                if not seen[lo, hi]:
+                    self.apart.add(sp.ident)
+                    continue
+                made = {m for m, _ in self.structure_of(slot).made_leaders}
+                if (self.wall[lo] >= 0 and lo not in made) or (
+                    self.wall[hi] >= 0 and hi not in made
+                ):
+                    continue
+                want = self.offsets[hi] - self.offsets[lo]
+                near = np.hypot(*((self.pos[hi] - self.pos[lo]) - want)) <= tol
+                # 'Meet *again*' (§2.2): only after the pair has been apart since
+                # the split, or, if it never was, once both are past the obstacle.
+                if not near:
+                    self.apart.add(sp.ident)
+                behind = self.world.max_y[sp.obstacle] + self.world.offset
+                past = self.pos[lo, 1] > behind and self.pos[hi, 1] > behind
+                if not near or (sp.ident not in self.apart and not past):
+                    continue
+                fact = Knowledge(frozenset(), frozenset({sp.ident}), frozenset({sp.obstacle}))
+                self.add_fact(lo, fact)
+                self.add_fact(hi, fact)
+                self.emit(
+                    "rejoin",
+                    [lo, hi],
+                    group=sorted([int(self.slot_robot[sp.a]), int(self.slot_robot[sp.b])]),
+                    obstacle=sp.obstacle,
+                )
+                if sp.made_leader is not None:
+                    self.emit(
+                        "leader_released",
+                        [sp.made_leader],
+                        follows=int(
+                            self.slot_robot[
+                                sp.made_leader - 1 if sp.made_leader == sp.b else sp.made_leader + 1
+                            ]
+                        ),
+                    )
+                changed = True
+        return changed
+
+    # --------------------------------------------------------------- followers
+    def move_followers(self, seen: np.ndarray, moves: np.ndarray) -> None:
+        p = self.p
+        n = p.N
+        step = p.v_max * p.dt
+        predicted = self.pos + self.vel * p.dt
+        views: dict[int, list[int]] = {}
+        for s in range(n):
+            views.setdefault(id(self.mem.know[s]), []).append(s)
+        for slots_list in views.values():
+            structure = self.structure_of(slots_list[0])
+            slots = np.array(
+                [s for s in slots_list if not is_leader_slot(s, structure.interval(s), n)],
+                dtype=np.int64,
+            )
+            for s in slots_list:
+                iv = structure.interval(s)
+                if s not in (0, n - 1) and is_leader_slot(s, iv, n):
+                    moves[s] = self.move_made_leader(s, structure)
+            if len(slots) == 0:
+                continue
+            far = np.array([max(structure.interval(s).far_end, 0) for s in slots])
+            angles = self.mem.info_angle[slots, far]
+            tg = follower_targets(
+                p, self.form, structure, self.pos, predicted, self.vel, angles, slots
+            )
+            desired = tg.desired.copy()
+            f_seen = seen[slots, tg.followed]
+            o_seen = np.where(tg.other >= 0, seen[slots, np.maximum(tg.other, 0)], False)
+            # Formation mode with one neighbour not sensed: a hidden one is left
+            # out; one merely out of range counts where it was last heard of
+            # (else two robots cut off together would hold each other in place).
+            one = (tg.other >= 0) & (f_seen != o_seen)
+            for k in np.nonzero(one)[0]:
+                s = slots[k]
+                nb, gone = (
+                    (tg.followed[k], tg.other[k]) if f_seen[k] else (tg.other[k], tg.followed[k])
+                )
+                desired[k] = predicted[nb] + self.formation_shift(s, nb)
+                if not self.is_hidden(s, gone):
+                    from_gone = self.dead_reckon(s, gone) + self.formation_shift(s, gone)
+                    desired[k] = 0.5 * (desired[k] + from_gone)
+            if p.middle_wall_follow == "until-meet":
+                self.seek_partners(structure, slots, desired, f_seen)
+            # Condition 3 of §2.2 is a neighbour hidden by an obstacle; one that is
+            # merely out of range is caught up with at v_max (§2.2 remark), towards
+            # where the robot last heard it was.
+            lost = ~(f_seen | o_seen)
+            for k in np.nonzero(lost)[0]:
+                s = slots[k]
+                nb = tg.followed[k]
+                if not self.is_hidden(s, nb):
+                    lost[k] = False
+                    desired[k] = self.relayed_target(s, nb, tg, k)
+            # Hysteresis for condition 3 too: a wall-follower must see its
+            # neighbour clear of the obstacle by half the clearance to stop.
+            grazing = (self.wall[slots] >= 0) & ~lost & (tg.followed >= 0)
+            if grazing.any():
+                g = np.nonzero(grazing)[0]
+                hid, _ = self.world.blocked_segments(
+                    self.pos[slots[g]], self.pos[tg.followed[g]], buffer=0.5 * p.wall_clearance
+                )
+                lost[g[hid]] = True
+            d_dist, d_ob = self.world.nearest(desired)
+            unreachable = d_dist < self.world.offset * 0.999
+            blocked, b_ob = self.world.blocked_segments(
+                self.pos[slots], desired, buffer=p.robot_radius + 0.02
+            )
+            # Hysteresis: a wall-follower leaves the wall only once its straight
+            # path clears the obstacle by half the wall clearance, or it chatters.
+            following = self.wall[slots] >= 0
+            if following.any():
+                wide, w_ob = self.world.blocked_segments(
+                    self.pos[slots[following]],
+                    desired[following],
+                    buffer=p.robot_radius + 0.5 * p.wall_clearance,
+                )
+                blocked[following] |= wide
+                b_ob[following] = np.where(b_ob[following] >= 0, b_ob[following], w_ob)
+            for k, s in enumerate(slots.tolist()):
+                reason = (
+                    "unreachable"
+                    if unreachable[k]
+                    else "blocked"
+                    if blocked[k]
+                    else "no-neighbour"
+                    if lost[k]
+                    else ""
+                )
+                ob = -1
+                if unreachable[k]:
+                    ob = int(d_ob[k])
+                elif blocked[k]:
+                    ob = int(b_ob[k])
+                elif lost[k] and self.wall[s] < 0:
+                    ob = self.los_obstacle(s, tg.followed[k])
+                moves[s] = self.follower_move(
+                    s,
+                    structure,
+                    desired[k],
+                    int(tg.followed[k]),
+                    int(tg.side[k]),
+                    reason,
+                    ob,
+                    seen,
+                    step,
+                )
+
+    def partner_of(self, iv) -> int:
+        """The far end's split partner (robot N/2+1 for robot N/2), or -1."""
+        if iv.anchor == "left":
+            return iv.b + 1 if iv.b + 1 < self.p.N else -1
+        if iv.anchor == "right":
+            return iv.a - 1
+        return -1
+
+    def seek_partners(
+        self, structure: Structure, slots: np.ndarray, desired: np.ndarray, f_seen: np.ndarray
+    ) -> None:
+        """§2.4: the middle robot of a split half heads for its partner until they meet.
+
+        It aims at where its partner (as last heard of) wants it, in the
+        formation's relative position; its half stretches behind it.
+        """
+        for k, s in enumerate(slots.tolist()):
+            iv = structure.interval(s)
+            partner = self.partner_of(iv)
+            if s != iv.far_end or partner < 0 or not f_seen[k]:
+                continue  # it seeks only while it still sees the neighbour it follows
+            want = self.offsets[s] - self.offsets[partner]
+            desired[k] = self.mem.info_pos[s, partner] + want
+
+    def is_hidden(self, s: int, nb: int) -> bool:
+        """Would ``nb`` be in range where it was last heard of, but behind an obstacle?"""
+        where = self.mem.info_pos[s, [nb]]
+        if math.dist(self.pos[s], where[0]) > self.p.s_r * (1 + 1e-9):
+            return False
+        blocked, _ = self.world.blocked_segments(self.pos[[s]], where)
+        return bool(blocked[0])
+
+    def formation_shift(self, s: int, nb: int) -> tuple[float, float]:
+        """Where the preferred formation puts slot ``s`` relative to neighbour ``nb``."""
+        sign = 1.0 if s % 2 else -1.0
+        return (self.form.lateral if nb < s else -self.form.lateral, sign * self.form.forward)
+
+    def dead_reckon(self, s: int, nb: int) -> np.ndarray:
+        """Where ``s`` believes ``nb`` is now, from what it last heard of it.
+
+        The group advances along y at no more than v, so the neighbour is
+        assumed to have moved on at v since, up to the strip end.
+        """
+        base = self.mem.info_pos[s, nb] + (0.0, self.p.v * (self.t - self.mem.info_t[s, nb]))
+        base[1] = min(base[1], self.length)
+        return base
+
+    def relayed_target(self, s: int, nb: int, tg, k: int) -> np.ndarray:
+        """Desired position from the neighbour's last relayed position."""
+        base = self.dead_reckon(s, nb)
+        shift = np.asarray(tg.desired[k]) - (self.pos[nb] + self.vel[nb] * self.p.dt)
+        return base + shift
+
+    def los_obstacle(self, s: int, nb: int) -> int:
+        """The obstacle hiding neighbour ``nb`` from ``s``, or the nearest one in range."""
+        blocked, which = self.world.blocked_segments(self.pos[[s]], self.pos[[nb]])
+        if blocked[0]:
+            return int(which[0])
+        dist, idx = self.world.nearest(self.pos[[s]])
+        return int(idx[0]) if dist[0] <= self.p.s_r else -1
+
+    def follower_move(
+        self, s, structure, desired, followed, side, reason, ob, seen, step
+    ) -> np.ndarray:
+        p = self.p
+        iv = structure.interval(s)
+        if self.wall[s] < 0 and reason and ob >= 0:
+            self.wall[s] = ob
+            self.wall_dir[s] = side if p.wall_side == "paper" else self.side_of_leader(iv, ob, side)
+            self.sticky[s] = p.middle_wall_follow == "until-meet" and s == iv.far_end
+            self.emit("wall_follow_on", [s], obstacle=ob, reason=reason)
+        elif self.wall[s] >= 0 and self.may_stop_wall_follow(s, iv, seen) and not reason:
+            self.emit("wall_follow_off", [s], obstacle=int(self.wall[s]))
+            self.wall[s] = -1
+            self.sticky[s] = False
+        if self.wall[s] < 0:
+            move = step_towards(self.pos[s], desired, step)
+            if s == iv.far_end and seen[s, followed]:
+                # Heading for its partner, it keeps the neighbour it follows in range.
+                move = limit_step(self.pos[s], move, math.inf, self.pos[followed], p.s_r - 0.1)
+            return move
+        move = contour_step(self.world, int(self.wall[s]), self.pos[s], int(self.wall_dir[s]), step)
+        anchor = self.pos[followed] if seen[s, followed] else None
+        rear = None
+        if self.sticky[s]:
+            cx, cy = self.world.centroids[int(self.wall[s])]
+            rear = (cx, cy, int(self.wall_dir[s]))
+        limited = limit_step(self.pos[s], move, math.inf, anchor, p.s_r - 0.1, rear)
+        if rear is not None and self.pos[s, 1] > rear[1] and not limited.any():
+            # Waiting at the back of the obstacle with no partner in sight: it
+            # is not coming this way (the obstacle was not between the halves).
+            self.sticky[s] = False
+        return limited
+
+    def side_of_leader(self, iv, ob: int, side: int) -> int:
+        """The paper's side, reversed round an obstacle on the subgroup leader's line."""
+        anchor = {"left": 0, "right": self.p.N - 1}.get(iv.anchor)
+        if (
+            anchor is None
+            or anchor not in self.leaders
+            or (iv.a not in (0,) and iv.b != self.p.N - 1)
+        ):
+            return side
+        leader = self.leaders[anchor]
+        minx, _, maxx, _ = self.world.obstacles[ob].bounds
+        # On the leader's boundary the leader goes round inside, unless it met a
+        # dead end there and projected its boundary outwards (§2.5).
+        if minx < leader.base_x < maxx and not leader.projections.get(ob):
+            return -side
+        return side
+
+    def may_stop_wall_follow(self, s: int, iv, seen: np.ndarray) -> bool:
+        """'basic': as soon as the conditions clear; 'until-meet': also see the partner (§2.4)."""
+        if not self.sticky[s] or iv.anchor == "both":
+            return True
+        partner = iv.b + 1 if s == iv.b else iv.a - 1
+        if 0 <= partner < self.p.N and seen[s, partner]:
+            # Met (§2.4): from now on the ordinary conditions of §2.2 apply.
+            self.sticky[s] = False
+            return True
+        # Round the back of the obstacle with no partner in sight: the partner is
+        # not coming this way (the obstacle was not between the subgroups).
+        ob = int(self.wall[s])
+        if self.pos[s, 1] >= self.world.max_y[ob] + self.world.offset - 0.05:
+            self.sticky[s] = False
+            return True
+        return False
+
+    def move_made_leader(self, s: int, structure: Structure) -> np.ndarray:
+        """§2.3: a made leader follows the edge of the first obstacle."""
+        ob = next((o for slot, o in structure.made_leaders if slot == s), -1)
+        iv = structure.interval(s)
+        if ob < 0:
+            return np.zeros(2)
+        direction = CW if s == iv.b else CCW
+        if self.wall[s] != ob:
+            self.wall[s], self.wall_dir[s] = ob, direction
+            self.emit("wall_follow_on", [s], obstacle=ob, reason="leader")
+        move = contour_step(self.world, ob, self.pos[s], direction, self.p.v * self.p.dt)
+        nb = s - 1 if s == iv.b else s + 1
+        # Like a middle robot (§2.4) it waits at the back of the obstacle for
+        # its neighbour from the other half instead of circling the obstacle.
+        cx, cy = self.world.centroids[ob]
+        move = limit_step(
+            self.pos[s], move, math.inf, self.pos[nb], self.p.s_r - 0.1, (cx, cy, direction)
+        )
+        if not move.any() and self.pos[s, 1] > cy and not self.sees_own(s, iv):
+            # Waiting at the back with nobody of its subgroup in sight: the
+            # others went on. It gives the leader role up and follows them.
+            split = next(sp for sp in self.mem.know[s].active if sp.made_leader == s)
+            self.add_fact(s, Knowledge(released=frozenset({split.ident})))
+            self.emit("leader_released", [s], follows=int(self.slot_robot[nb]), reason="alone")
+        return move
+
+    def sees_own(self, s: int, iv) -> bool:
+        """Does ``s`` sense any other robot of its subgroup?"""
+        others = [r for r in range(iv.a, iv.b + 1) if r != s]
+        if not others:
+            return False
+        ends = self.pos[others]
+        near = np.hypot(*(ends - self.pos[s]).T) <= self.p.s_r
+        if not near.any():
+            return False
+        idx = np.nonzero(near)[0]
+        starts = np.repeat(self.pos[[s]], len(idx), axis=0)
+        blocked, _ = self.world.blocked_segments(starts, ends[idx])
+        return bool((~blocked).any())
+
+    def publish_angles(self) -> None:
+        """§2.4: the middle robot of a split subgroup stretches it as far as needed."""
+        p = self.p
+        rate = p.stretch_rate * p.dt
+        for s in range(p.N):
+            if not self.mem.know[s].active:
+                self.mem.info_angle[s, s] = self.form.angle  # joined: the preferred link
+                self.angle_emitted.pop(s, None)
+                continue
+            structure = self.structure_of(s)
+            iv = structure.interval(s)
+            current = self.mem.info_angle[s, s]
+            target = self.form.angle
+            seeking = self.p.middle_wall_follow == "until-meet" and self.partner_of(iv) >= 0
+            if iv.anchor != "both" and s == iv.far_end and (self.wall[s] >= 0 or seeking):
+                anchor = iv.a if iv.anchor == "left" else iv.b
+                extent = abs(self.pos[s, 0] - self.mem.info_pos[s, anchor, 0])
+                target = needed_angle(p, self.form, extent, iv.size - 1)
+            new = current + float(np.clip(target - current, -rate, rate))
+            if iv.anchor == "both":
+                # A joined group uses its preferred formation: nothing to relax.
+                self.mem.info_angle[s, s] = self.form.angle
+                self.angle_emitted.pop(s, None)
+                continue
+            self.mem.info_angle[s, s] = new
+            last = self.angle_emitted.get(s, self.form.angle)
+            if abs(new - last) >= 0.05 or (new == self.form.angle and last != new):
+                self.angle_emitted[s] = new
+                self.emit("stretch", [iv.a, iv.b], angle=round(new, 6))
+
+    # ----------------------------------------------------------------- leaders
+    def move_leaders(self, moves: np.ndarray) -> None:
+        p = self.p
+        n = p.N
+        for s, st in self.leaders.items():
+            structure = self.structure_of(s)
+            iv = structure.interval(s)
+            split = iv.anchor != "both"
+            if (
+                st.line_x != st.base_x
+                and st.mode == "line"
+                and (not split or self.has_passed(s, st))
+            ):
+                st.line_x = st.base_x
+                self.emit("boundary_restored", [s])
+            lead = 0.0
+            if split and iv.far_end >= 0:
+                fe = iv.far_end
+                lead = (self.pos[s, 1] - self.offsets[s, 1]) - (
+                    self.mem.info_pos[s, fe, 1] - self.offsets[fe, 1]
+                )
+            v_lead = leader_speed(p, split, lead)
+            other = n - 1 - s
+            if self.mem.info_t[s, other] >= self.t - 1e-9:
+                # Keep level with the other leader while news of it is current
+                # (it is relayed through the group); stale news is ignored, or
+                # two separated leaders would each wait for the other.
+                ahead = (self.pos[s, 1] - self.offsets[s, 1]) - (
+                    self.mem.info_pos[s, other, 1] - self.offsets[other, 1]
+                )
+                v_lead = min(v_lead, p.v * float(np.clip(1.0 - ahead / 0.5, 0.0, 1.0)))
+            v_lead = max(0.0, min(v_lead, (self.cap[s] - self.pos[s, 1]) / p.dt))
+            moves[s] = self.leader_move(s, st, v_lead)
+
+    def has_passed(self, s: int, st: LeaderState) -> bool:
+        """The leader is past every obstacle it projected its boundary for.
+
+        Contact with the other subgroup cannot come back while the projected
+        half keeps its extra width (docs/interpretation.md §9), so the leader
+        also returns once the obstacle is behind it.
+        """
+        return all(
+            self.pos[s, 1] > self.world.max_y[ob] + self.world.offset for ob in st.projections
+        )
+
+    def leader_move(self, s: int, st: LeaderState, v_lead: float) -> np.ndarray:
+        """Boundary following, going round boundary obstacles, dead ends (§2.5)."""
+        p = self.p
+        dt = p.dt
+        pos = self.pos[s]
+        dir_in = CCW if st.outward < 0 else CW
+        target = np.array([st.line_x, pos[1] + v_lead * dt])
+        straight = step_towards(pos, target, p.v_max * dt)
+        look = straight + (0.0, 0.1 if v_lead > 0 else 0.0)
+        blocked, which = self.world.blocked_segments(
+            pos[None], (pos + look)[None], buffer=p.robot_radius + 0.5 * p.wall_clearance
+        )
+        if not blocked[0]:
+            if st.mode == "around":
+                self.emit("wall_follow_off", [s], obstacle=st.obstacle)
+            if st.mode == "out" and (pos[0] - st.line_x) * st.outward < -0.01:
+                return straight
+            st.mode, st.obstacle = "line", -1
+            return straight
+        ob = int(which[0])
+        if st.mode == "out" and (pos[0] - st.line_x) * st.outward < -0.01:
+            return contour_step(self.world, ob, pos, -dir_in, p.v_max * dt)
+        contour = self.world.contour(ob)
+        tangent = contour.tangent_at(contour.locate(pos), dir_in)
+        if st.mode != "around":
+            if tangent[1] < BACKWARD_SLOPE:
+                return self.project(s, st, ob, pos, dir_in)
+            st.mode, st.obstacle = "around", ob
+            self.emit("wall_follow_on", [s], obstacle=ob, reason="leader")
+        need = v_lead / max(tangent[1], 1e-3) if v_lead > 0 else 0.0
+        speed = min(max(need, 0.5 * p.v), p.v_max)
+        if need > p.v_max and not st.capped:
+            st.capped = True
+            self.emit(
+                "leader_speed_capped", [s], needed=round(float(need), 6) if need < 1e6 else None
+            )
+        return contour_step(self.world, ob, pos, dir_in, speed * dt)
+
+    def project(self, s: int, st: LeaderState, ob: int, pos: np.ndarray, dir_in: int) -> np.ndarray:
+        p = self.p
+        self.emit("dead_end", [s], obstacle=ob)
+        count = st.projections.get(ob, 0) + 1
+        st.projections[ob] = count
+        st.line_x += st.outward * self.strip.width / 8.0
+        self.emit(
+            "boundary_projection",
+            [s],
+            obstacle=ob,
+            count=count,
+            offset=round(abs(st.line_x - st.base_x), 9),
+        )
+        if count > p.projection_limit:
+            self.emit(
+                "stuck", [s], reason=f"more than {p.projection_limit} projections at obstacle {ob}"
+            )
+            self.done = True
+        st.mode, st.obstacle = "out", ob
+        # The subgroup's followers now pass outside, behind their leader:
+        # those already going round this obstacle choose their side again.
+        iv = self.structure_of(s).interval(s)
+        for f in range(iv.a, iv.b + 1):
+            if f != s and self.wall[f] == ob and not self.sticky[f]:
+                self.wall[f] = -1
+        return contour_step(self.world, ob, pos, -dir_in, p.v_max * p.dt)
