@@ -19,7 +19,6 @@ from covproof.properties.cov import check_cov
 from covproof.properties.preconditions import check_prm
 from covproof.properties.progress import check_stk
 from covproof.properties.restore import check_frm
-
 from covproof.trace import Trace
 from covproof.verdicts import CODES, Verdict
 

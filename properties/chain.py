@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
 from covproof.properties.common import (
     MAX_LISTED,
     SplitPeriod,
@@ -25,7 +26,6 @@ from covproof.properties.common import (
     tolerance,
 )
 from covproof.properties.sight import blocked_sightlines
-
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
 

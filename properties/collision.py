@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 import shapely
+
+from covproof.coverage_simplify import point_segment_distance
 from covproof.properties.common import (
     MAX_LISTED,
     interval_times,
@@ -23,8 +25,6 @@ from covproof.properties.common import (
     robots_witness,
     tolerance,
 )
-
-from covproof.coverage_simplify import point_segment_distance
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
 

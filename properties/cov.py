@@ -10,10 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from covproof.properties.common import MAX_LISTED, make_verdict
-
 from covproof.coverage import CoverageResult, Region, certify_coverage
 from covproof.coverage_time import coverage_over_time
+from covproof.properties.common import MAX_LISTED, make_verdict
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
 
@@ -21,7 +20,7 @@ from covproof.verdicts import Verdict
 TIME_POINTS = 50
 
 #: Regions drawn in reports (the largest first).
-MAX_REGIONS = 200
+MAX_REGIONS = 1000
 
 
 def check_cov(trace: Trace, time_points: int = TIME_POINTS) -> Verdict:
@@ -75,7 +74,7 @@ def check_cov(trace: Trace, time_points: int = TIME_POINTS) -> Verdict:
             f"{len(result.unresolved)} piece(s) of free space ({area:.3g} m², largest {largest.area:.3g} m² "
             f"near ({largest.centroid[0]:.4f}, {largest.centroid[1]:.4f})) are outside the finest inner approximation, "
             "yet no point in them was found farther than s_t from every trajectory: coverage there is within "
-            "the approximation error (about 1e-4 s_t) of failing"
+            "the approximation error (about 3e-5 s_t) of failing"
         ),
         "refine": (
             "pass a finer schedule to covproof.coverage.certify_coverage (steps=... with smaller eps and more quad_segs, "

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 import shapely
-from covproof.properties.common import event_group, event_number, make_verdict
 
+from covproof.properties.common import event_group, event_number, make_verdict
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
 

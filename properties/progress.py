@@ -25,6 +25,7 @@ import math
 from typing import Any
 
 import numpy as np
+
 from covproof.properties.common import (
     MAX_LISTED,
     Phase,
@@ -34,7 +35,6 @@ from covproof.properties.common import (
     sweep_phases,
     tolerance,
 )
-
 from covproof.trace import Event, Trace
 from covproof.verdicts import Verdict
 

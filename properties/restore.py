@@ -25,6 +25,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
+from covproof.formation import formation_offsets_world
 from covproof.properties.common import (
     MAX_LISTED,
     Phase,
@@ -36,8 +38,6 @@ from covproof.properties.common import (
     robots_witness,
     sweep_phases,
 )
-
-from covproof.formation import formation_offsets_world
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
 

@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 import shapely
-from covproof.properties.common import SplitPeriod, interval_times
 
+from covproof.properties.common import SplitPeriod, interval_times
 from covproof.trace import Trace
 
 #: Candidates handled per vectorised batch (memory: batch x tests x vertices).

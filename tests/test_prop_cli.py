@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from covproof.properties import PROPERTY_CHECKERS, check_all
 from rich.console import Console
 from tracekit import make_trace, marching_formation
 
 from covproof.cli import main
 from covproof.cli.verify import SCHEMA, exit_status, print_verdicts, verdicts_to_json
 from covproof.params import Params
+from covproof.properties import PROPERTY_CHECKERS, check_all
 from covproof.trace import save_trace
 from covproof.verdicts import CODES, Verdict
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from covproof.properties import check_col
 from tracekit import make_trace, straight
+
+from covproof.properties import check_col
 
 RADIUS = 0.15  # reference robot diameter 0.3 m
 

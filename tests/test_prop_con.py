@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from covproof.properties import check_con
-from covproof.properties.common import positions_at
 from tracekit import event, make_trace, straight
 
 from covproof.params import Params
+from covproof.properties import check_con
+from covproof.properties.common import positions_at
 
 # Sensing range 10 m so that line of sight, not range, is what is tested.
 WIDE = Params(N=2, d=6.0, s_t=6.0, s_r=10.0)

@@ -12,13 +12,13 @@ import itertools
 import numpy as np
 import pytest
 import shapely
-from covproof.properties import check_cov
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from tracekit import brute_distance, make_trace
 
 from covproof.layout import make_layout
 from covproof.params import Params
+from covproof.properties import check_cov
 
 EXAMPLES = 25
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from covproof.properties import check_frm
 from tracekit import event, make_trace, marching_formation
 
 from covproof.params import Params
+from covproof.properties import check_frm
 
 P = Params()  # N = 10, d = s_r = 3.3: tolerance 0.33 m, distance 6.6 m
 

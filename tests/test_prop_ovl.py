@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from covproof.properties import check_ovl
 from tracekit import event, make_trace, straight
 
 from covproof.params import Params
+from covproof.properties import check_ovl
 
 
 def pair(a_path: np.ndarray, b_path: np.ndarray) -> np.ndarray:

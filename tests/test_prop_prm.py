@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import pytest
-from covproof.properties import check_prm
-from covproof.properties.preconditions import obstacle_diameter
 from tracekit import event, make_trace, straight
 
 from covproof.params import Params
+from covproof.properties import check_prm
+from covproof.properties.preconditions import obstacle_diameter
 from covproof.scenarios import regular_polygon
 
 

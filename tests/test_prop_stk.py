@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from covproof.properties import check_stk
-from covproof.properties.progress import progress_window
 from tracekit import event, make_trace
 
 from covproof.params import Params
+from covproof.properties import check_stk
+from covproof.properties.progress import progress_window
 
 P = Params(N=2)  # d = 3.3, v = 0.5: window 66 s
 
