@@ -92,3 +92,56 @@ def test_no_obstacle_means_nothing_to_restore() -> None:
     v = check_frm(make_trace(pos, times, params=P, layout=layout, strips=(strip,)))
     assert v.verdict == "holds"
     assert v.margin is None
+
+
+def test_rejoin_too_close_to_the_strip_end_is_not_judged() -> None:
+    # Rejoin 1 s (0.5 m) before the strip ends, still 1 m off: not enough
+    # travel left to restore, so FRM does not call it a violation.
+    times, pos, layout, strip = marching_formation(P, 60.0, samples=201)
+    pos = pos.copy()
+    pos[times >= 100.0, 5, 0] += 1.0
+    t_end = float(times[-1])
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(100.0, "split", (4, 5), group=[0, 9]),
+        event(t_end - 1.0, "rejoin", (4, 5), group=[0, 9]),
+        event(t_end, "strip_end", everyone, strip=0),
+        event(t_end, "finish", everyone),
+    ]
+    v = check_frm(make_trace(pos, times, params=P, layout=layout, events=events, strips=(strip,)))
+    assert v.verdict == "holds"
+    assert "too close to a strip end" in v.message
+    assert v.details["rejoins"][0]["judged"] is False
+
+
+def test_heading_minus_one_strip_uses_the_mirrored_formation() -> None:
+    from covproof.formation import formation_offsets_world
+    from covproof.trace import Strip
+
+    strip = Strip(0, 0.0, P.width, -1)
+    offsets = formation_offsets_world(P, strip)
+    times = np.linspace(0.0, 80.0, 81)
+    ref = np.column_stack([np.full_like(times, P.width), 50.0 - 0.5 * times])
+    pos = ref[:, None, :] + offsets[None]
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10, "split", (4, 5), group=[0, 9]),
+        event(20, "rejoin", (4, 5), group=[0, 9]),
+        event(80, "strip_end", everyone, strip=0),
+        event(80, "finish", everyone),
+    ]
+    trace = make_trace(
+        pos, times, params=P, field=(0, -1, P.width, 60), events=events, strips=(strip,)
+    )
+    v = check_frm(trace)
+    assert v.verdict == "holds"
+    assert v.margin == pytest.approx(2 * P.s_r, abs=1e-9)
+    # Shifting one robot by 1 m for the rest of the strip is a violation.
+    moved = pos.copy()
+    moved[times >= 15, 3, 0] += 1.0
+    bad = make_trace(
+        moved, times, params=P, field=(-2, -1, P.width + 2, 60), events=events, strips=(strip,)
+    )
+    assert check_frm(bad).verdict == "violated"

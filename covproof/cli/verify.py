@@ -30,13 +30,13 @@ STYLES = {"holds": "green", "violated": "bold red", "undecided": "yellow"}
 
 #: What each code checks, for the table.
 TITLES = {
-    "COV": "sensor coverage of free space",
-    "OVL": "neighbours' target discs overlap",
-    "CON": "chains connected, groups rejoin",
-    "STK": "no stuck subgroup",
+    "COV": "sensor coverage",
+    "OVL": "discs overlap",
+    "CON": "connectivity",
+    "STK": "no stuck group",
     "COL": "no collision",
-    "FRM": "formation restored",
-    "PRM": "paper's preconditions",
+    "FRM": "formation back",
+    "PRM": "preconditions",
 }
 
 
