@@ -27,10 +27,9 @@ import os
 import time
 from typing import Any
 
-from covproof.generators import LayoutOptions
-
 from covproof.campaign import Campaign, evaluate_layout, run_campaign
 from covproof.campaign_exec import BatchTask, DaskExecutor, LocalExecutor
+from covproof.generators import LayoutOptions
 from covproof.layout import Layout
 from covproof.params import Params
 from covproof.verdicts import Verdict

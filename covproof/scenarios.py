@@ -40,7 +40,7 @@ def default_layout(params: Params | None = None) -> Layout:
     """
     obstacles = [
         regular_polygon(7.0, 30.0, 2.0, 8),  # mid strip 0, meets the middle robots (Figure 4)
-        [(16.0, 60.0), (20.5, 58.0), (22.0, 62.5), (17.5, 64.0)],  # rotated rectangle, strip 1
+        [(16.0, 60.0), (20.5, 58.0), (22.0, 62.5), (17.5, 63.6)],  # quadrilateral, strip 1
         [(28.5, 20.0), (32.5, 18.5), (31.5, 23.0)],  # triangle near a strip's left edge
         regular_polygon(46.0, 75.0, 2.5, 6, 0.3),  # hexagon, strip 3
         [(38.6, 48.0), (40.8, 47.0), (41.2, 50.0), (39.0, 51.0)],  # straddles x = 39.6 (§2.5)

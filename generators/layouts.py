@@ -23,6 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from hypothesis import strategies as st
+from shapely.geometry import Polygon
+
 from covproof.generators.shapes import (
     KINDS,
     ShapeSpec,
@@ -31,9 +34,6 @@ from covproof.generators.shapes import (
     make_shape,
     shape_specs,
 )
-from hypothesis import strategies as st
-from shapely.geometry import Polygon
-
 from covproof.layout import Layout, make_layout
 from covproof.params import Params
 

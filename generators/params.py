@@ -7,9 +7,9 @@ by as little, as the failure allows.
 
 from __future__ import annotations
 
-from covproof.generators.shapes import centred_integers
 from hypothesis import strategies as st
 
+from covproof.generators.shapes import centred_integers
 from covproof.params import Params
 
 #: Keys varied by :func:`parameter_sets` and the relative size of one step.

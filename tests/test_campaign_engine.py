@@ -12,14 +12,14 @@ import sys
 from pathlib import Path
 
 import pytest
-from covproof.generators import LayoutOptions
-from covproof.properties import PROPERTY_CHECKERS
 
 from covproof.campaign import Campaign, run_campaign
 from covproof.campaign_exec import InlineExecutor
 from covproof.campaign_report import write_counterexample
 from covproof.engine import simulate
+from covproof.generators import LayoutOptions
 from covproof.params import Params
+from covproof.properties import PROPERTY_CHECKERS
 from covproof.testing import assert_guarantees, current_profile
 
 REF = Params()

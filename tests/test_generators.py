@@ -10,6 +10,9 @@ import sys
 import numpy as np
 import pytest
 import shapely
+from hypothesis import HealthCheck, Phase, find, given, settings
+from hypothesis import strategies as st
+
 from covproof.generators import (
     FIGURE_SCENARIOS,
     KINDS,
@@ -26,9 +29,6 @@ from covproof.generators import (
     scenario_layouts,
     shape_specs,
 )
-from hypothesis import HealthCheck, Phase, find, given, settings
-from hypothesis import strategies as st
-
 from covproof.layout import Layout, validate_layout
 from covproof.params import Params
 
