@@ -279,13 +279,28 @@ def certify_coverage(
     )
 
 
+#: Vertices per buffered piece of a path. GEOS's buffer cost explodes on long
+#: paths that double back on themselves (a robot stuck chattering for minutes
+#: drove one check past 17 GB); the buffer of a path is the union of the
+#: buffers of its pieces, so cutting it changes nothing but the cost.
+CHUNK = 256
+
+
 def _path_geometries(pos: np.ndarray, keep: tuple[np.ndarray, ...]) -> np.ndarray:
-    """One linestring per robot (a point for a robot that never moves)."""
+    """Each robot's path as linestrings of at most CHUNK vertices, in path order.
+
+    Consecutive pieces share their end vertex; a robot that never moves is a
+    point.
+    """
     out = []
     for i, k in enumerate(keep):
         if len(k) == 0:
             continue
-        out.append(shapely.LineString(pos[k, i]) if len(k) > 1 else shapely.Point(pos[k[0], i]))
+        if len(k) == 1:
+            out.append(shapely.Point(pos[k[0], i]))
+            continue
+        for start in range(0, len(k) - 1, CHUNK - 1):
+            out.append(shapely.LineString(pos[k[start : start + CHUNK], i]))
     return np.array(out, dtype=object)
 
 
