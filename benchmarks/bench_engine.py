@@ -11,7 +11,7 @@
    obstacles met early, fixed stepping; sampled steps x N / wall time.
 
 Every figure is the best of ``--repeat`` runs (``time.perf_counter``). The
-goals (docs/performance-engine.md): benchmark scenario < 0.5 s event-driven,
+goals (docs/performance.md): benchmark scenario < 0.5 s event-driven,
 event-driven >= 5x fixed stepping, >= 1e5 robot-steps/s at N = 100.
 """
 
