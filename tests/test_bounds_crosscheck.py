@@ -130,8 +130,23 @@ def test_strip_end_case_against_the_engine() -> None:
 
 
 # --- every case through the property checkers ---------------------------------------------
+#: Cases where the model itself fails inside the bound: a finding, recorded as
+#: strict xfails so that they fail loudly once the engine passes them.
+MODEL_FINDINGS = {
+    "nesting_depth/nested": "the nested-split scenario ends stuck (docs/interpretation.md §8)",
+}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", sorted(CASES))
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=MODEL_FINDINGS[n]))
+        if n in MODEL_FINDINGS
+        else n
+        for n in sorted(CASES)
+    ],
+)
 def test_crosscheck_with_the_property_checkers(name: str) -> None:
     if os.environ.get("COVPROOF_CROSSCHECK") != "1":
         pytest.skip("about a minute in all: set COVPROOF_CROSSCHECK=1 to run")
