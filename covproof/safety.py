@@ -24,6 +24,14 @@ def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np
     gap = p.robot_diameter * (1 + 1e-6) + 1e-6
     clear = p.robot_radius * (1 + 1e-6) + 1e-6
     wanted = np.hypot(moves[:, 0], moves[:, 1])
+    # Only pairs that start closer than the gap plus both robots' longest moves
+    # can meet within this period; usually there are none.
+    diff = pos[:, None, :] - pos[None, :, :]
+    close = np.triu(np.hypot(diff[..., 0], diff[..., 1]) < gap + 2 * cap, 1)
+    if not close.any():
+        hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
+        moves[hit] = 0.0
+        return moves
     for _ in range(8):
         hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
         moves[hit] = 0.0
