@@ -116,26 +116,6 @@ class Trace:
     def events_of(self, *kinds: str) -> list[Event]:
         return [e for e in self.events if e.kind in kinds]
 
-    def split_intervals(self) -> list[tuple[float, float, tuple[int, int]]]:
-        """Every period during which a chain link was allowed to be broken.
-
-        Returns ``(t_split, t_rejoin, (j, j+1))``; ``t_rejoin`` is the trace end
-        when the pair never rejoined.
-        """
-        open_: dict[tuple[int, int], float] = {}
-        out: list[tuple[float, float, tuple[int, int]]] = []
-        for e in self.events:
-            if e.kind == "split":
-                pair = (e.robots[0], e.robots[1])
-                open_.setdefault(pair, e.t)
-            elif e.kind == "rejoin":
-                pair = (e.robots[0], e.robots[1])
-                if pair in open_:
-                    out.append((open_.pop(pair), e.t, pair))
-        end = float(self.times[-1]) if len(self.times) else 0.0
-        out += [(t0, end, pair) for pair, t0 in open_.items()]
-        return sorted(out)
-
     def to_json(self) -> dict[str, Any]:
         return {
             "schema": SCHEMA,
