@@ -53,10 +53,16 @@ def figure4(params: Params | None = None) -> Layout:
     """§2.2, Figure 4: one strip; robot 6 (index 5) meets an obstacle mid-strip."""
     p = params or Params()
     w = p.width
-    x6 = 5 * w / (p.N - 1)  # robot 6's lateral slot in the fitted zigzag
-    r = min(0.3 * (p.N / 2 - 3) * p.d, w / 6)
+    # robot 6's lateral slot in the fitted zigzag (the middle for small teams)
+    x6 = 5 * w / (p.N - 1) if p.N >= 7 else w / 2
+    k = w / 13.2  # the figure is drawn for the reference strip, scaled to W
+    # About 60 % of the paper's largest obstacle, but never degenerate: for
+    # N <= 6 the paper's bound (N/2 - 3) d allows no obstacle at all.
+    r = min(max(0.3 * (p.N / 2 - 3) * p.d, w / 12), w / 6)
     return make_layout(
-        (0.0, 0.0, w, 45.0), [regular_polygon(x6 - 0.6, 18.0, r, 8, math.pi / 8)], name="figure4"
+        (0.0, 0.0, w, 45.0),
+        [regular_polygon(x6 - 0.6 * k, 18.0, r, 8, math.pi / 8)],
+        name="figure4",
     )
 
 
@@ -86,7 +92,8 @@ def figure6_passable(params: Params | None = None) -> Layout:
     """
     p = params or Params()
     w = p.width
-    tri = [(w + 1.0, 20.0), (w - 2.2, 23.5), (w + 1.4, 25.0)]
+    k = w / 13.2  # drawn for the reference strip, scaled to W
+    tri = [(w + 1.0 * k, 20.0), (w - 2.2 * k, 23.5), (w + 1.4 * k, 25.0)]
     return make_layout((0.0, 0.0, 2 * w, 40.0), [tri], name="figure6-passable")
 
 
@@ -98,7 +105,8 @@ def figure6_dead_end(params: Params | None = None) -> Layout:
     """
     p = params or Params()
     w = p.width
-    tri = [(w - 1.7, 18.0), (w + 1.8, 22.0), (w - 1.2, 24.0)]
+    k = w / 13.2  # drawn for the reference strip, scaled to W
+    tri = [(w - 1.7 * k, 18.0), (w + 1.8 * k, 22.0), (w - 1.2 * k, 24.0)]
     return make_layout((0.0, 0.0, 2 * w, 40.0), [tri], name="figure6-dead-end")
 
 
@@ -129,7 +137,8 @@ def benchmark_layout(params: Params | None = None) -> Layout:
         strip = k % 4
         x = strip * w + (0.3 + 0.4 * ((k * 7) % 3) / 2) * w
         y = 12.0 + 8.5 * k
-        obstacles.append(regular_polygon(x, y, 1.2 + 0.3 * (k % 4), 5 + k % 4, 0.2 * k))
+        radius = (1.2 + 0.3 * (k % 4)) * min(1.0, w / 13.2)
+        obstacles.append(regular_polygon(x, y, radius, 5 + k % 4, 0.2 * k))
     return make_layout((0.0, 0.0, 4 * w, 100.0), obstacles, name="benchmark")
 
 

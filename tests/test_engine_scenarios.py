@@ -190,3 +190,14 @@ def test_fixed_stepping_is_the_same_model():
     ]
     assert robots_of(jumped, "wall_follow_on") == robots_of(stepped, "wall_follow_on")
     assert stepped.times[-1] == pytest.approx(jumped.times[-1], abs=1.0)
+
+
+@pytest.mark.parametrize("n", [3, 4, 6, 7, 12, 20])
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_every_named_scenario_is_a_valid_layout_for_any_team(name, n):
+    """Scenarios scale with the strip width; none may degenerate (N = 6 allows no
+    obstacle by the paper's bound, but the figures still need one)."""
+    p = Params(N=n)
+    layout = SCENARIOS[name](p)
+    assert layout.field.area > 0
+    assert all(ob.area > 0 for ob in layout.obstacles)
