@@ -390,14 +390,10 @@ class Manoeuvres:
 
     def side_of_leader(self, iv, ob: int, side: int) -> int:
         """The paper's side, reversed round an obstacle on the subgroup leader's line."""
-        anchor = {"left": 0, "right": self.p.N - 1}.get(iv.anchor)
-        if (
-            anchor is None
-            or anchor not in self.leaders
-            or (iv.a not in (0,) and iv.b != self.p.N - 1)
-        ):
+        anchor = {"left": iv.a, "right": iv.b}.get(iv.anchor)
+        leader = self.leaders.get(anchor)  # strip leaders only, not made leaders
+        if leader is None:
             return side
-        leader = self.leaders[anchor]
         minx, _, maxx, _ = self.world.obstacles[ob].bounds
         # On the leader's boundary the leader goes round inside, unless it met a
         # dead end there and projected its boundary outwards (§2.5).

@@ -12,7 +12,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -299,5 +299,4 @@ __all__ = [
     "paper_strip_width",
     "params_from_mapping",
     "params_to_toml",
-    "replace",
 ]

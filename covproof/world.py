@@ -122,12 +122,6 @@ class World:
         which[seg_i[::-1]] = ob_i[::-1]  # keep the first hit per segment
         return mask, which
 
-    def points_within(self, points: np.ndarray, distance: float) -> tuple[np.ndarray, np.ndarray]:
-        """Which points lie within ``distance`` of an obstacle, and of which one."""
-        dist, idx = self.nearest(points)
-        hit = dist < distance
-        return hit, np.where(hit, idx, -1)
-
     # -- wall following ------------------------------------------------------------
     def contour(self, index: int) -> Contour:
         """The offset contour of obstacle ``index`` (cached)."""

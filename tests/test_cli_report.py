@@ -5,9 +5,8 @@ from __future__ import annotations
 import functools
 import xml.etree.ElementTree as ET
 
-import pytest
+from clikit import run_cli
 
-from covproof.cli import main
 from covproof.engine import simulate
 from covproof.params import Params
 from covproof.properties import check_all
@@ -21,18 +20,12 @@ def empty_run():
     return simulate(p, figure7(p))
 
 
-def run_cli(args: list[str]) -> int:
-    with pytest.raises(SystemExit) as exc:
-        main(args)
-    return int(exc.value.code or 0)
-
-
-def test_report_writes_a_page_with_every_verdict(tmp_path):
+def test_report_writes_a_page_with_every_verdict(tmp_path, capsys):
     trace = empty_run()
     path = tmp_path / "t.json"
     save_trace(trace, path)
     out = tmp_path / "r.html"
-    code = run_cli(["report", str(path), "-o", str(out), "--no-bounds"])
+    code, _, _ = run_cli(["report", str(path), "-o", str(out), "--no-bounds"], capsys)
     verdicts = check_all(trace)
     assert code == (0 if all(v.holds for v in verdicts) else 1)
     page = out.read_text(encoding="utf-8")
@@ -46,6 +39,7 @@ def test_report_to_a_missing_folder_exits_2_and_writes_nothing(tmp_path, capsys)
     path = tmp_path / "t.json"
     save_trace(empty_run(), path)
     out = tmp_path / "nowhere" / "r.html"
-    assert run_cli(["report", str(path), "-o", str(out)]) == 2
-    assert "does not exist" in capsys.readouterr().err
+    code, _, err = run_cli(["report", str(path), "-o", str(out)], capsys)
+    assert code == 2
+    assert "does not exist" in err
     assert not out.exists()

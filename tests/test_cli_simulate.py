@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from clikit import run_cli
 
 import covproof.engine
 from covproof import properties as covproof_properties
@@ -24,16 +25,6 @@ from covproof.verdicts import Verdict
 
 HAS_SVG = importlib.util.find_spec("covproof.svg") is not None
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-
-
-def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    try:
-        main(args)
-        code = 0
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")

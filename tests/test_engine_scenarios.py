@@ -79,13 +79,11 @@ def test_figure4_only_robots_5_6_7_wall_follow_and_the_group_regroups():
 @pytest.mark.parametrize("name", ["figure5", "figure5-mirror"])
 def test_figure5_wedge_stretches_the_squeezed_subgroup(name):
     trace = run(name)
-    base = Params().width / (Params().N - 1)
     assert trace.events_of("rejoin")
     stretched = [e for e in trace.events_of("stretch") if e.data["angle"] > np.pi / 4 + 0.05]
     assert stretched, "the subgroup passing the narrow gap must spread out (§2.4)"
     # Stretching raises a split half's link angle (one of the two halves).
     assert {tuple(e.robots) for e in stretched} <= {(0, 4), (5, 9)}
-    assert base > 0
 
 
 def test_figure6_right_leader_goes_round_inside_without_a_dead_end():
@@ -162,7 +160,7 @@ def test_nested_split_finishes():
     assert kinds(run("nested", N=12))[-1] == "finish"
 
 
-def test_split_refused_for_a_subgroup_of_five():
+def test_a_group_splits_only_into_halves_of_at_least_three():
     """N = 10: a half of 5 cannot split into two subgroups of at least 3 (§2.3)."""
     from covproof.groups import split_pair
 

@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from clikit import run_cli
 
-from covproof.cli import main
 from covproof.errors import InputError
 from covproof.params import SPECS, Params, load_params
 
@@ -28,17 +28,6 @@ DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 
 # ---------------------------------------------------------------- helpers
-
-
-def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    """Run ``covproof ARGS`` in-process; return (exit status, stdout, stderr)."""
-    try:
-        main(args)
-        code = 0
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def assert_one_line_error(err: str, *needles: str) -> None:
