@@ -67,35 +67,46 @@ def follower_targets(
     slot ``slots[k]`` knows for its subgroup (stretched by §2.4).
     """
     n = params.N
+    slots = np.asarray(slots, dtype=np.int64)
+    m = len(slots)
     desired = np.array(pos[slots], dtype=float)
-    followed = np.full(len(slots), -1, dtype=np.int64)
-    other = np.full(len(slots), -1, dtype=np.int64)
-    side = np.zeros(len(slots), dtype=np.int64)
+    followed = np.full(m, -1, dtype=np.int64)
+    other = np.full(m, -1, dtype=np.int64)
+    side = np.zeros(m, dtype=np.int64)
     signs = sign_of_slot(slots)
-    for k, s in enumerate(slots.tolist()):
-        iv = structure.interval(s)
-        if is_leader_slot(s, iv, n):
+    ivs = [structure.interval(s) for s in slots.tolist()]
+    kind = np.array(
+        [
+            "lead" if is_leader_slot(s, iv, n) else iv.anchor
+            for s, iv in zip(slots.tolist(), ivs, strict=True)
+        ]
+    )
+    k = np.nonzero(kind == "both")[0]
+    if len(k):
+        s = slots[k]
+        ends_a = np.array([ivs[i].a for i in k.tolist()])
+        ends_b = np.array([ivs[i].b for i in k.tolist()])
+        # Both neighbours' current positions, carried forward with the
+        # leaders' velocity: feeding forward the neighbours' own velocities
+        # would make the two-sided averaging oscillate.
+        drift = 0.5 * (group_vel[ends_a] + group_vel[ends_b]) * params.dt
+        rise = signs[k] * form.forward
+        from_left = pos[s - 1] + drift + np.column_stack([np.full(len(k), form.lateral), rise])
+        from_right = pos[s + 1] + drift + np.column_stack([np.full(len(k), -form.lateral), rise])
+        desired[k] = 0.5 * (from_left + from_right)
+        followed[k], other[k] = s - 1, s + 1
+        half = np.array([ivs[i].size / 2 for i in k.tolist()])
+        side[k] = np.where(s - ends_a < half, CW, CCW)
+    # Stretched links (section 2.4): one (lateral, forward) per distinct angle.
+    links = {a: stretched_link(params, form, a) for a in set(np.asarray(angles, float).tolist())}
+    for anchor, step, turn in (("left", -1, CW), ("right", 1, CCW)):
+        k = np.nonzero(kind == anchor)[0]
+        if not len(k):
             continue
-        anchor = iv.anchor
-        if anchor == "both":
-            c, h = form.lateral, form.forward
-            # Both neighbours' current positions, carried forward with the
-            # leaders' velocity: feeding forward the neighbours' own velocities
-            # would make the two-sided averaging oscillate.
-            drift = 0.5 * (group_vel[iv.a] + group_vel[iv.b]) * params.dt
-            from_left = pos[s - 1] + drift + (c, signs[k] * h)
-            from_right = pos[s + 1] + drift + (-c, signs[k] * h)
-            desired[k] = 0.5 * (from_left + from_right)
-            followed[k], other[k] = s - 1, s + 1
-            side[k] = CW if s - iv.a < iv.size / 2 else CCW
-        else:
-            c, h = stretched_link(params, form, float(angles[k]))
-            if anchor == "left":
-                desired[k] = predicted[s - 1] + (c, signs[k] * h)
-                followed[k], side[k] = s - 1, CW
-            else:
-                desired[k] = predicted[s + 1] + (-c, signs[k] * h)
-                followed[k], side[k] = s + 1, CCW
+        ch = np.array([links[float(angles[i])] for i in k.tolist()])
+        s = slots[k]
+        desired[k] = predicted[s + step] + np.column_stack([-step * ch[:, 0], signs[k] * ch[:, 1]])
+        followed[k], side[k] = s + step, turn
     return Targets(desired, followed, other, side)
 
 
@@ -183,6 +194,11 @@ def limit_step(
     return np.zeros(2)
 
 
+def clamp(x: float, lo: float, hi: float) -> float:
+    """``x`` limited to [lo, hi] (a scalar np.clip, without numpy's call overhead)."""
+    return min(max(x, lo), hi)
+
+
 def leader_speed(params: Params, split: bool, lead: float) -> float:
     """Leader speed along its boundary (§2.2, §3).
 
@@ -198,5 +214,5 @@ def leader_speed(params: Params, split: bool, lead: float) -> float:
     if params.v0_mode == "preset":
         return slow
     bound = params.lag_bound
-    frac = float(np.clip((bound - lead) / (0.5 * bound), 0.0, 1.0))
+    frac = clamp((bound - lead) / (0.5 * bound), 0.0, 1.0)
     return slow + (params.v - slow) * frac

@@ -9,7 +9,7 @@ on every role. Indices here are *slots* (0 = the local-left leader).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 MIN_SUBGROUP = 3  # §2.3: two leaders plus at least one robot in the middle
@@ -43,6 +43,23 @@ class Knowledge:
     rejoined: frozenset[int] = frozenset()
     passed: frozenset[int] = frozenset()  # obstacles whose split has rejoined
     released: frozenset[int] = frozenset()  # nested splits whose made leader gave up
+    #: The splits not yet rejoined, sorted; derived once (every robot asks every period).
+    active: tuple[Split, ...] = field(init=False, repr=False, compare=False)
+    #: Structures derived from this knowledge, by group size (a cache, not state).
+    _structures: dict[int, Structure] = field(
+        init=False, repr=False, compare=False, default_factory=dict
+    )
+
+    def __post_init__(self) -> None:
+        live = sorted(s for s in self.splits if s.ident not in self.rejoined)
+        object.__setattr__(self, "active", tuple(live))
+
+    def structure(self, n: int) -> Structure:
+        """The subgroups this knowledge implies for a group of ``n`` robots."""
+        found = self._structures.get(n)
+        if found is None:
+            found = self._structures[n] = derive_structure(n, self.active, self.released)
+        return found
 
     def merge(self, other: Knowledge) -> Knowledge:
         if other is self or other == self:
@@ -53,10 +70,6 @@ class Knowledge:
             self.passed | other.passed,
             self.released | other.released,
         )
-
-    @property
-    def active(self) -> tuple[Split, ...]:
-        return tuple(sorted(s for s in self.splits if s.ident not in self.rejoined))
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,24 +88,23 @@ class Interval:
     split_left: int  # ident of the split at the left end, or -1
     split_right: int
     obstacle: int  # the obstacle this subgroup is passing, or -1
+    # Derived once (every robot asks for these several times a period):
+    # ``far_end`` is the end that does not lead (the middle robot of §2.4), or -1.
+    anchor: str = field(init=False, compare=False)
+    size: int = field(init=False, compare=False)
+    far_end: int = field(init=False, compare=False)
 
-    @property
-    def anchor(self) -> str:
+    def __post_init__(self) -> None:
         if self.left_leader and self.right_leader:
-            return "both"
-        if self.right_leader:
-            return "right"
-        return "left"
-
-    @property
-    def size(self) -> int:
-        return self.b - self.a + 1
-
-    @property
-    def far_end(self) -> int:
-        """The end that does not lead (the middle robot of §2.4), or -1."""
-        anchor = self.anchor
-        return self.b if anchor == "left" else self.a if anchor == "right" else -1
+            anchor = "both"
+        elif self.right_leader:
+            anchor = "right"
+        else:
+            anchor = "left"
+        far = self.b if anchor == "left" else self.a if anchor == "right" else -1
+        object.__setattr__(self, "anchor", anchor)
+        object.__setattr__(self, "size", self.b - self.a + 1)
+        object.__setattr__(self, "far_end", far)
 
 
 @dataclass(frozen=True, slots=True)

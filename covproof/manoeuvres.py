@@ -18,6 +18,7 @@ from covproof.controller import (
     BACKWARD_SLOPE,
     CCW,
     CW,
+    clamp,
     contour_step,
     follower_targets,
     is_leader_slot,
@@ -26,7 +27,7 @@ from covproof.controller import (
     needed_angle,
     step_towards,
 )
-from covproof.groups import Knowledge, Split, Structure, derive_structure, split_pair
+from covproof.groups import Knowledge, Split, Structure, split_pair
 from covproof.memory import sense_links
 from covproof.safety import make_safe
 
@@ -48,8 +49,7 @@ class Manoeuvres:
     """The robots' behaviour in one control period (mixed into the Engine)."""
 
     def structure_of(self, slot: int) -> Structure:
-        know = self.mem.know[slot]
-        return derive_structure(self.p.N, know.active, know.released)
+        return self.mem.know[slot].structure(self.p.N)
 
     def add_fact(self, slot: int, know: Knowledge) -> None:
         self.mem.know[slot] = self.mem.know[slot].merge(know)
@@ -265,7 +265,13 @@ class Manoeuvres:
                 )
                 blocked[following] |= wide
                 b_ob[following] = np.where(b_ob[following] >= 0, b_ob[following], w_ob)
-            for k, s in enumerate(slots.tolist()):
+            # Plain followers (no wall, nothing in the way, not the far end of a
+            # split half) just head for their desired position: one array step.
+            far_ends = [structure.interval(s).far_end for s in slots.tolist()]
+            plain = ~(unreachable | blocked | lost | following) & (slots != np.array(far_ends))
+            moves[slots[plain]] = step_towards(self.pos[slots[plain]], desired[plain], step)
+            for k in np.nonzero(~plain)[0].tolist():
+                s = int(slots[k])
                 reason = (
                     "unreachable"
                     if unreachable[k]
@@ -476,7 +482,7 @@ class Manoeuvres:
                 anchor = iv.a if iv.anchor == "left" else iv.b
                 extent = abs(self.pos[s, 0] - self.mem.info_pos[s, anchor, 0])
                 target = needed_angle(p, self.form, extent, iv.size - 1)
-            new = current + float(np.clip(target - current, -rate, rate))
+            new = current + clamp(target - current, -rate, rate)
             if iv.anchor == "both":
                 # A joined group uses its preferred formation: nothing to relax.
                 self.mem.info_angle[s, s] = self.form.angle
@@ -518,7 +524,7 @@ class Manoeuvres:
                 ahead = (self.pos[s, 1] - self.offsets[s, 1]) - (
                     self.mem.info_pos[s, other, 1] - self.offsets[other, 1]
                 )
-                v_lead = min(v_lead, p.v * float(np.clip(1.0 - ahead / 0.5, 0.0, 1.0)))
+                v_lead = min(v_lead, p.v * clamp(1.0 - ahead / 0.5, 0.0, 1.0))
             v_lead = max(0.0, min(v_lead, (self.cap[s] - self.pos[s, 1]) / p.dt))
             moves[s] = self.leader_move(s, st, v_lead)
 

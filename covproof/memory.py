@@ -73,7 +73,9 @@ class Memories:
         self.info_pos[idx, idx] = pos
         self.info_t[idx, idx] = t
         if self.mode == "relay":
-            for members in components(seen):
+            # Usually every chain link is sensed: then the group is one component.
+            whole = n < 2 or bool(seen[idx[:-1], idx[1:]].all())
+            for members in [idx] if whole else components(seen):
                 self._merge(members)
         else:
             before_know = list(self.know)

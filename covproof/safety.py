@@ -25,20 +25,21 @@ def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np
     clear = p.robot_radius * (1 + 1e-6) + 1e-6
     wanted = np.hypot(moves[:, 0], moves[:, 1])
     # Only pairs that start closer than the gap plus both robots' longest moves
-    # can meet within this period; usually there are none.
+    # can meet within this period; usually there are none. Moves only shrink
+    # below, so these candidate pairs stay the only ones to watch.
     diff = pos[:, None, :] - pos[None, :, :]
-    close = np.triu(np.hypot(diff[..., 0], diff[..., 1]) < gap + 2 * cap, 1)
-    if not close.any():
+    ci, cj = np.nonzero(np.triu(np.hypot(diff[..., 0], diff[..., 1]) < gap + 2 * cap, 1))
+    if len(ci) == 0:
         hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
         moves[hit] = 0.0
         return moves
     for _ in range(8):
         hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
         moves[hit] = 0.0
-        bad_i, bad_j = np.nonzero(np.triu(closest_approach(pos, moves) < gap, 1))
-        if len(bad_i) == 0:
+        bad = closest_approach(pos, moves, ci, cj) < gap
+        if not bad.any():
             return moves
-        for i, j in zip(bad_i.tolist(), bad_j.tolist(), strict=True):
+        for i, j in zip(ci[bad].tolist(), cj[bad].tolist(), strict=True):
             n = pos[j] - pos[i]
             n /= max(float(np.hypot(*n)), 1e-12)
             moves[i] -= max(0.0, float(moves[i] @ n)) * n
@@ -49,24 +50,23 @@ def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np
     hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
     moves[hit] = 0.0
     for _ in range(p.N):
-        bad_i, bad_j = np.nonzero(np.triu(closest_approach(pos, moves) < gap, 1))
-        if len(bad_i) == 0:
+        bad = closest_approach(pos, moves, ci, cj) < gap
+        if not bad.any():
             break
-        moves[np.concatenate([bad_i, bad_j])] = 0.0
+        moves[np.concatenate([ci[bad], cj[bad]])] = 0.0
     return moves
 
 
-def closest_approach(pos: np.ndarray, moves: np.ndarray) -> np.ndarray:
-    """Smallest distance of every pair of robots during one linear step."""
-    a = pos
-    rel0 = a[:, None, :] - a[None, :, :]
-    drel = moves[:, None, :] - moves[None, :, :]
+def closest_approach(
+    pos: np.ndarray, moves: np.ndarray, i: np.ndarray, j: np.ndarray
+) -> np.ndarray:
+    """Smallest distance of each pair (i[k], j[k]) of robots during one linear step."""
+    rel0 = pos[i] - pos[j]
+    drel = moves[i] - moves[j]
     denom = (drel**2).sum(-1)
     tau = np.clip(-(rel0 * drel).sum(-1) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
-    closest = rel0 + tau[..., None] * drel
-    dmin = np.hypot(closest[..., 0], closest[..., 1])
-    np.fill_diagonal(dmin, np.inf)
-    return dmin
+    closest = rel0 + tau[:, None] * drel
+    return np.hypot(closest[:, 0], closest[:, 1])
 
 
 def give_way(
