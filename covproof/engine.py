@@ -16,6 +16,8 @@ connected component each period; ``"neighbour"``: one link per period).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import shapely
 
@@ -39,6 +41,8 @@ from covproof.world import World
 STEADY_TOL = 0.01
 #: Tolerance (m) for "every robot is back in formation" at a strip end.
 STRIP_END_TOL = 0.05
+#: A jump ends this far (m) short of the first possible change of a sensed link.
+LINK_MARGIN = 0.01
 
 
 def simulate(params: Params, layout: Layout, *, jump: bool = True) -> Trace:
@@ -186,11 +190,15 @@ class Engine(Manoeuvres):
             return False
         ref[0] = 0.0  # the template's lateral place is fixed by the boundaries
         dist, _ = self.world.nearest(self.pos)
-        reach = p.s_r + 0.05
+        reach = self.obstacle_reach()
         if (dist <= reach).any():
             return False
         to_end = self.cap[0] - (ref[1] + self.offsets[0, 1])
-        travel = min(to_end, self.world.first_approach(self.pos, to_end, reach))
+        travel = min(
+            to_end,
+            self.world.first_approach(self.pos, to_end, reach),
+            self.first_sight_change(to_end) - LINK_MARGIN,
+        )
         if travel <= 2 * p.v * p.dt:
             return False
         target = ref + self.offsets + (0.0, travel)
@@ -203,6 +211,35 @@ class Engine(Manoeuvres):
         self.vel = np.tile([0.0, p.v], (n, 1))
         self.mem.refresh(self.pos, self.t)
         return True
+
+    def obstacle_reach(self) -> float:
+        """Closest a robot may come to an obstacle while the formation just translates.
+
+        Within it a robot may detect the obstacle (d_o) or its controller may
+        react to the obstacle's edge (the wall clearance plus a period's move
+        and the leaders' look-ahead); farther away only line of sight matters.
+        """
+        p = self.p
+        return max(p.d_o, self.world.offset + 2 * p.v_max * p.dt + 0.2) + 0.05
+
+    def first_sight_change(self, travel: float) -> float:
+        """Forward travel after which some sensed link may appear or vanish.
+
+        Returns 0 if a neighbour in the chain is not sensed now: then the
+        formation is not in steady motion.
+        """
+        pos = self.pos
+        diff = pos[:, None, :] - pos[None, :, :]
+        in_range = np.triu(np.hypot(diff[..., 0], diff[..., 1]) <= self.p.s_r * (1 + 1e-9), 1)
+        i, j = np.nonzero(in_range)
+        blocked, _ = self.world.blocked_segments(pos[i], pos[j])
+        chain = j == i + 1
+        if chain.sum() < self.p.N - 1 or blocked[chain].any():
+            return 0.0
+        # A jump also closes the formation's deviation (at most STEADY_TOL a
+        # coordinate per robot), so links may stray that much from rigid motion.
+        wobble = STEADY_TOL * math.sqrt(2.0)
+        return self.world.first_link_change(pos[i], pos[j], blocked, travel, wobble)
 
     # ---------------------------------------------------------- strip ends
     def is_strip_done(self) -> bool:

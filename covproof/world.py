@@ -161,3 +161,61 @@ class World:
         if not ok.any():
             return math.inf
         return float(max(0.0, np.min(miny[ok] - pts[seg_i][ok, 1])))
+
+    def first_link_change(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        blocked: np.ndarray,
+        travel: float,
+        wobble: float = 0.0,
+    ) -> float:
+        """Smallest forward travel (+y) after which some link a[i]-b[i] may change sight.
+
+        Every link moves by (0, t) for t in [0, travel], its points straying
+        at most ``wobble`` from that rigid motion. A link clear now
+        (``blocked[i]`` False) may become blocked when it first comes within
+        ``wobble`` of an obstacle; a blocked one may clear when it leaves the
+        last obstacle, shrunk by ``wobble``, that covered it at t = 0. For a
+        convex obstacle O the link meets O exactly while (0, t) lies in
+        O (+) (-link) = conv((O - a) U (O - b)), so each (link, obstacle) pair
+        gives an interval of t, found exactly. Conservative: buffers are
+        drawn a little wider than ``wobble`` (their polygons are inscribed),
+        and for blocked links only the longest single covering interval
+        counts. Returns ``inf`` if nothing changes within ``travel``.
+        """
+        if self.tree is None or travel <= 0.0 or len(a) == 0:
+            return math.inf
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        reach = wobble * 1.01 + 1e-9 if wobble > 0.0 else 0.0
+        lo = np.minimum(a, b) - reach
+        hi = np.maximum(a, b) + (reach, travel + reach)
+        link_i, ob_i = self.tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+        if len(link_i) == 0:
+            return math.inf
+        obstacles = self.obstacles[ob_i]
+        if reach > 0.0:
+            # Clear links watch the obstacle grown by the wobble, blocked ones
+            # the obstacle shrunk by it (which may vanish: then no cover).
+            grown = shapely.buffer(obstacles, reach, quad_segs=QUAD_SEGS)
+            obstacles = np.where(blocked[link_i], shapely.buffer(obstacles, -reach), grown)
+        coords, which = shapely.get_coordinates(obstacles, return_index=True)
+        shifted = np.concatenate([coords - a[link_i][which], coords - b[link_i][which]])
+        owner = np.concatenate([which, which])
+        order = np.argsort(owner, kind="stable")  # multipoints wants sorted indices
+        hulls = shapely.convex_hull(shapely.multipoints(shifted[order], indices=owner[order]))
+        ray = shapely.linestrings([[0.0, -1.0], [0.0, travel + 1.0]])
+        span = shapely.bounds(shapely.intersection(hulls, ray))  # nan where the ray misses
+        start, end = span[:, 1], span[:, 3]
+        hit = ~np.isnan(start)
+        was = blocked[link_i]
+        # Clear links: the first touch ahead. Blocked ones: the end of a cover of t = 0.
+        touch = np.where(hit & ~was & (end >= 0.0), np.maximum(start, 0.0), math.inf)
+        covering = hit & was & (start <= 0.0) & (end >= 0.0)
+        cover_end = np.full(len(a), -math.inf)
+        np.maximum.at(cover_end, link_i[covering], end[covering])
+        result = float(touch.min(initial=math.inf))
+        if blocked.any():
+            result = min(result, float(np.maximum(cover_end[blocked], 0.0).min()))
+        return result

@@ -78,10 +78,10 @@ def test_nesting_case_straddles_the_depth() -> None:
 
 
 # --- against the engine's trace, free space ------------------------------------------
-def _simulate(params: Params, layout):
+def _simulate(params: Params, layout, ends: tuple[str, ...] = ("finish",)):
     engine = pytest.importorskip("covproof.engine")
     trace = engine.simulate(params, layout)
-    assert trace.events[-1].kind == "finish"
+    assert trace.events[-1].kind in ends
     return trace
 
 
@@ -104,7 +104,9 @@ def test_d_below_s_r_case_against_the_engine() -> None:
     case = CASES["d_below_s_r/d"]
     inside, outside = case.layouts()
     link_in, _ = _links(_simulate(case.params_inside, inside))
-    link_out, _ = _links(_simulate(case.params_outside, outside))
+    # Outside, no robot senses its neighbours: the group cannot move on as one
+    # and the stall watchdog ends the run (the same with fixed stepping).
+    link_out, _ = _links(_simulate(case.params_outside, outside, ("finish", "stuck")))
     assert link_in <= case.params_inside.s_r
     assert link_out > case.params_outside.s_r
 
