@@ -12,13 +12,8 @@ from covproof.formation import formation_offsets_world, plan_strips
 from covproof.layout import Layout, make_layout
 from covproof.params import Params
 from covproof.scenarios import default_layout, figure4, regular_polygon
-from covproof.svg import (
-    UNCOVERED_FILL,
-    VERDICT_COLOURS,
-    interpolate_positions,
-    render_trace_svg,
-    select_snapshots,
-)
+from covproof.snapshots import interpolate_positions, select_snapshots
+from covproof.svg import UNCOVERED_FILL, VERDICT_COLOURS, render_trace_svg
 from covproof.trace import Event, Trace
 from covproof.verdicts import Verdict
 
