@@ -387,7 +387,12 @@ class Manoeuvres:
         if self.sticky[s]:
             cx, cy = self.world.centroids[int(self.wall[s])]
             rear = (cx, cy, int(self.wall_dir[s]))
-        limited = limit_step(self.pos[s], move, math.inf, anchor, p.s_r - 0.1, rear)
+        # 'level' pace: never ahead (in y) of its desired position, or going round
+        # at v_max it overtakes its place and drives away from its chain. Middle
+        # robots follow the edge until they meet their partner (§7) either way.
+        level = p.wall_pace == "level" and not self.sticky[s]
+        y_cap = float(desired[1]) if level else math.inf
+        limited = limit_step(self.pos[s], move, y_cap, anchor, p.s_r - 0.1, rear)
         if rear is not None and self.pos[s, 1] > rear[1] and not limited.any():
             # Waiting at the back of the obstacle with no partner in sight: it
             # is not coming this way (the obstacle was not between the halves).

@@ -23,6 +23,7 @@ V0_MODES = ("regulated", "preset")
 MIDDLE_WALL_FOLLOW = ("until-meet", "basic")
 COMMUNICATION = ("relay", "neighbour")
 WALL_SIDES = ("leader", "paper")
+WALL_PACES = ("free", "level")
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,6 +97,15 @@ SPECS: tuple[Spec, ...] = (
         positive=False,
         choices=WALL_SIDES,
     ),
+    Spec(
+        "wall_pace",
+        str,
+        "how fast a follower goes round an obstacle: 'free' at v_max while it keeps the neighbour "
+        "it follows in range (§2.2); 'level' never ahead, along the strip, of its desired "
+        "position (docs/interpretation.md §5)",
+        positive=False,
+        choices=WALL_PACES,
+    ),
     Spec("dt", float, "control period of every robot during manoeuvres, s"),
     Spec(
         "wall_clearance",
@@ -142,6 +152,7 @@ class Params:
     middle_wall_follow: str = "until-meet"
     communication: str = "relay"
     wall_side: str = "leader"
+    wall_pace: str = "free"
     dt: float = 0.1
     wall_clearance: float = 0.15
     stretch_rate: float = 0.5

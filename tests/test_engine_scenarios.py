@@ -199,3 +199,18 @@ def test_every_named_scenario_is_a_valid_layout_for_any_team(name, n):
     layout = SCENARIOS[name](p)
     assert layout.field.area > 0
     assert all(ob.area > 0 for ob in layout.obstacles)
+
+
+def test_level_wall_pace_keeps_the_figure_links_within_the_sensor_overlap():
+    """interpretation §5: at 'free' pace Figure 4's robot 7 overtakes its place
+    round the obstacle and drags robot 8 out of overlap; 'level' keeps it level."""
+    from covproof.properties import check_ovl
+
+    free = check_ovl(run("figure4"))
+    assert free.verdict == "violated" and free.witness["robots"] == [6, 7]
+    for name in ("figure4", "figure5", "figure5-mirror"):
+        level = run(name, wall_pace="level")
+        assert kinds(level)[-1] == "finish"
+        assert check_ovl(level).verdict == "holds", name
+    # The three middle robots are still the only ones going round (Figure 4).
+    assert robots_of(run("figure4", wall_pace="level"), "wall_follow_on") == {4, 5, 6}
