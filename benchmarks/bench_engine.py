@@ -50,6 +50,7 @@ class Timing:
     samples: int
     simulated: float
     end: str
+    stepped: int  # intervals of exactly one control period (manoeuvres, blocked moves)
 
     @property
     def sim_per_wall(self) -> float:
@@ -70,8 +71,15 @@ def time_best(label: str, run: Callable[[], Trace], repeat: int) -> Timing:
         trace = run()
         best = min(best, time.perf_counter() - start)
     assert trace is not None
+    dt = trace.params.dt
+    stepped = int((np.abs(np.diff(trace.times) - dt) <= 1e-6 * dt).sum())
     return Timing(
-        label, best, len(trace.times), float(trace.times[-1] - trace.times[0]), end_kind(trace)
+        label,
+        best,
+        len(trace.times),
+        float(trace.times[-1] - trace.times[0]),
+        end_kind(trace),
+        stepped,
     )
 
 
@@ -170,6 +178,12 @@ def main() -> None:
     print(
         f"event-driven vs fixed stepping: {ratio:.2f}x "
         f"(goal >= {GOAL_JUMP_RATIO:g}x: {verdict(ratio >= GOAL_JUMP_RATIO)})"
+    )
+    # Jumping saves only steady motion; manoeuvres are stepped either way, so
+    # with equal cost per period the ratio cannot exceed this.
+    print(
+        f"  ceiling at equal cost per period: {fixed.stepped / jump.stepped:.2f}x "
+        f"({fixed.stepped} periods stepped against {jump.stepped}, the rest jumped)"
     )
     print(
         f"figure4 (context): event-driven {fixed4.seconds / jump4.seconds:.2f}x faster than fixed stepping"
