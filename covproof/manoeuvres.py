@@ -173,7 +173,9 @@ class Manoeuvres:
                     group=sorted([int(self.slot_robot[sp.a]), int(self.slot_robot[sp.b])]),
                     obstacle=sp.obstacle,
                 )
-                if sp.made_leader is not None:
+                # Its made leader, if it still leads (not released, its parent
+                # split not rejoined first), follows its old neighbour again.
+                if sp.made_leader in made:
                     self.emit(
                         "leader_released",
                         [sp.made_leader],
@@ -393,7 +395,9 @@ class Manoeuvres:
         level = p.wall_pace == "level" and not self.sticky[s]
         y_cap = float(desired[1]) if level else math.inf
         limited = limit_step(self.pos[s], move, y_cap, anchor, p.s_r - 0.1, rear)
-        if rear is not None and self.pos[s, 1] > rear[1] and not limited.any():
+        partner = self.partner_of(iv)
+        in_sight = partner >= 0 and seen[s, partner]
+        if rear is not None and self.pos[s, 1] > rear[1] and not limited.any() and not in_sight:
             # Waiting at the back of the obstacle with no partner in sight: it
             # is not coming this way (the obstacle was not between the halves).
             self.sticky[s] = False
@@ -417,9 +421,12 @@ class Manoeuvres:
         if not self.sticky[s] or iv.anchor == "both":
             return True
         partner = iv.b + 1 if s == iv.b else iv.a - 1
-        if 0 <= partner < self.p.N and seen[s, partner]:
-            # Met (§2.4): from now on the ordinary conditions of §2.2 apply.
-            self.sticky[s] = False
+        split = iv.split_right if s == iv.b else iv.split_left
+        # Met *again* (§2.2, as in detect_meetings): seeing the partner before
+        # the pair has been apart is the split itself, not the meeting.
+        if 0 <= partner < self.p.N and seen[s, partner] and split in self.apart:
+            # Met (§2.4): now the conditions of §2.2 apply; while they hold it
+            # stays sticky, waiting at the back next to its partner.
             return True
         # Round the back of the obstacle with no partner in sight: the partner is
         # not coming this way (the obstacle was not between the subgroups).
@@ -441,12 +448,12 @@ class Manoeuvres:
             self.emit("wall_follow_on", [s], obstacle=ob, reason="leader")
         move = contour_step(self.world, ob, self.pos[s], direction, self.p.v * self.p.dt)
         nb = s - 1 if s == iv.b else s + 1
-        # Like a middle robot (§2.4) it waits at the back of the obstacle for
-        # its neighbour from the other half instead of circling the obstacle.
+        # It never circles the obstacle (§2.4 wait), and keeps its subgroup in range.
         cx, cy = self.world.centroids[ob]
-        move = limit_step(
-            self.pos[s], move, math.inf, self.pos[nb], self.p.s_r - 0.1, (cx, cy, direction)
-        )
+        limits = (math.inf, self.pos[nb], self.p.s_r - 0.1, (cx, cy, direction))
+        move = limit_step(self.pos[s], move, *limits)
+        if not move.any() and self.pos[s, 1] > cy:
+            move = limit_step(self.pos[s], self.beyond_edge(s, iv), *limits)
         if not move.any() and self.pos[s, 1] > cy and not self.sees_own(s, iv):
             # Waiting at the back with nobody of its subgroup in sight: the
             # others went on. It gives the leader role up and follows them.
@@ -454,6 +461,22 @@ class Manoeuvres:
             self.add_fact(s, Knowledge(released=frozenset({split.ident})))
             self.emit("leader_released", [s], follows=int(self.slot_robot[nb]), reason="alone")
         return move
+
+    def beyond_edge(self, s: int, iv) -> np.ndarray:
+        """Past the back of its obstacle, where the edge turns backwards, a made
+        leader drives on along its formation line, as a strip leader along its
+        boundary: one that waited would hold its subgroup and the meeting in
+        place (docs/interpretation.md §8)."""
+        fe = iv.far_end
+        lead = 0.0
+        if fe >= 0:
+            lead = (self.pos[s, 1] - self.offsets[s, 1]) - (
+                self.mem.info_pos[s, fe, 1] - self.offsets[fe, 1]
+            )
+        ahead = self.pos[s, 1] + leader_speed(self.p, True, lead) * self.p.dt
+        end = self.length - (self.form.forward - self.offsets[s, 1])  # as strip leaders' cap
+        target = np.array([self.offsets[s, 0], min(ahead, max(end, self.pos[s, 1]))])
+        return step_towards(self.pos[s], target, self.p.v_max * self.p.dt)
 
     def sees_own(self, s: int, iv) -> bool:
         """Does ``s`` sense any other robot of its subgroup?"""

@@ -152,10 +152,6 @@ def test_nested_split_makes_robot_n_over_2_a_leader():
     assert made.robots == (5,)  # the paper's robot N/2 = 6
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="nested splits end stuck in the current model (STK finding, see docs/interpretation.md §8)",
-)
 def test_nested_split_finishes():
     assert kinds(run("nested", N=12))[-1] == "finish"
 
