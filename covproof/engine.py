@@ -29,7 +29,8 @@ from covproof.controller import (
 )
 from covproof.formation import plan_strips, preferred_formation, slot_to_robot, to_local, to_world
 from covproof.layout import Layout
-from covproof.manoeuvres import LeaderState, Manoeuvres
+from covproof.leading import LeaderState
+from covproof.manoeuvres import Manoeuvres
 from covproof.memory import Memories
 from covproof.params import Params
 from covproof.safety import make_safe
