@@ -204,7 +204,12 @@ class World:
         shifted = np.concatenate([coords - a[link_i][which], coords - b[link_i][which]])
         owner = np.concatenate([which, which])
         order = np.argsort(owner, kind="stable")  # multipoints wants sorted indices
-        hulls = shapely.convex_hull(shapely.multipoints(shifted[order], indices=owner[order]))
+        # One hull per (link, obstacle) pair; a shrunk obstacle that vanished
+        # leaves None (no cover), which the ray below misses.
+        points = shapely.multipoints(
+            shifted[order], indices=owner[order], out=np.empty(len(link_i), dtype=object)
+        )
+        hulls = shapely.convex_hull(points)
         ray = shapely.linestrings([[0.0, -1.0], [0.0, travel + 1.0]])
         span = shapely.bounds(shapely.intersection(hulls, ray))  # nan where the ray misses
         start, end = span[:, 1], span[:, 3]

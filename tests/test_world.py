@@ -119,3 +119,15 @@ def test_a_wobbling_link_is_watched_against_grown_and_shrunk_obstacles():
     thin = world_of(box(0.5, 3.0, 1.5, 3.1))
     a, b = np.array([[0.0, 3.05]]), np.array([[2.0, 3.05]])
     assert thin.first_link_change(a, b, np.array([True]), 10.0, 0.1) == 0.0
+
+
+def test_a_vanished_sliver_among_other_obstacles_leaves_the_rest_watched():
+    """Shrunk by the wobble, the sliver vanishes; the square still covers its link."""
+    world = world_of(box(0.5, 3.0, 1.5, 3.1), box(5.5, 3.0, 6.5, 4.0))
+    a = np.array([[0.0, 3.05], [5.0, 3.5]])
+    b = np.array([[2.0, 3.05], [7.0, 3.5]])
+    blocked = np.array([True, True])
+    assert world.first_link_change(a, b, blocked, 10.0, 0.1) == 0.0  # the sliver's link
+    assert world.first_link_change(a[1:], b[1:], blocked[1:], 10.0, 0.1) == pytest.approx(
+        0.5 - 0.101, abs=1e-3
+    )
