@@ -7,13 +7,15 @@ import math
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
 from covproof.engine import STEADY_TOL, simulate
 from covproof.layout import Layout, make_layout
 from covproof.memory import sense_links
 from covproof.params import Params
-from covproof.scenarios import SCENARIOS
+from covproof.scenarios import SCENARIOS, regular_polygon
 from covproof.world import World
 
 
@@ -131,3 +133,32 @@ def test_a_vanished_sliver_among_other_obstacles_leaves_the_rest_watched():
     assert world.first_link_change(a[1:], b[1:], blocked[1:], 10.0, 0.1) == pytest.approx(
         0.5 - 0.101, abs=1e-3
     )
+
+
+coords = st.floats(-4.0, 4.0, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None, database=None, derandomize=True)
+@given(
+    ends=st.tuples(coords, coords, coords, coords),
+    centre=st.tuples(coords, st.floats(-2.0, 8.0)),
+    radius=st.floats(0.2, 2.0),
+    sides=st.integers(3, 8),
+)
+def test_first_link_change_is_never_late_and_exact_for_clear_links(ends, centre, radius, sides):
+    """Against dense sampling of the translation, for any link and convex polygon."""
+    world = world_of(Polygon(regular_polygon(centre[0], centre[1], radius, sides)))
+    a, b = np.array([ends[:2]]), np.array([ends[2:]])
+    if np.hypot(*(a - b)[0]) < 1e-3:
+        return
+    blocked, _ = world.blocked_segments(a, b)
+    got = world.first_link_change(a, b, blocked, 8.0)
+    ts = np.linspace(0.0, 8.0, 8001)
+    lift = ts[:, None] * (0.0, 1.0)
+    segs = shapely.linestrings(np.stack([a[0] + lift, b[0] + lift], axis=1))
+    now = shapely.intersects(segs, world.obstacles[0])
+    changed = np.nonzero(now != blocked[0])[0]
+    first = ts[changed[0]] if len(changed) else math.inf
+    assert got <= first + 1e-9
+    if not blocked[0]:
+        assert got >= first - 8.0 / 8000 - 1e-9
