@@ -135,7 +135,7 @@ def test_strip_end_case_against_the_engine() -> None:
 #: Cases where the model itself fails inside the bound: a finding, recorded as
 #: strict xfails so that they fail loudly once the engine passes them.
 MODEL_FINDINGS = {
-    "nesting_depth/nested": "a chain link (robots 6, 7) stretches past s_r before the first obstacle (CON)",
+    "nesting_depth/nested": "chain links stretch past s_r while split (CON; docs/bounds.md, results)",
 }
 
 
