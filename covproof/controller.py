@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from covproof.formation import Formation, stretched_link
-from covproof.groups import Interval, Structure
+from covproof.groups import BOTH, LEFT, RIGHT, Structure
 from covproof.params import Params
 from covproof.world import World
 
@@ -66,7 +66,6 @@ def follower_targets(
     followers does not lag a step per link. ``angles[k]`` is the link angle
     slot ``slots[k]`` knows for its subgroup (stretched by §2.4).
     """
-    n = params.N
     slots = np.asarray(slots, dtype=np.int64)
     m = len(slots)
     desired = np.array(pos[slots], dtype=float)
@@ -74,18 +73,12 @@ def follower_targets(
     other = np.full(m, -1, dtype=np.int64)
     side = np.zeros(m, dtype=np.int64)
     signs = sign_of_slot(slots)
-    ivs = [structure.interval(s) for s in slots.tolist()]
-    kind = np.array(
-        [
-            "lead" if is_leader_slot(s, iv, n) else iv.anchor
-            for s, iv in zip(slots.tolist(), ivs, strict=True)
-        ]
-    )
-    k = np.nonzero(kind == "both")[0]
+    roles = structure.roles
+    kind = roles.code[slots]
+    k = np.nonzero(kind == BOTH)[0]
     if len(k):
         s = slots[k]
-        ends_a = np.array([ivs[i].a for i in k.tolist()])
-        ends_b = np.array([ivs[i].b for i in k.tolist()])
+        ends_a, ends_b = roles.a[s], roles.b[s]
         # Both neighbours' current positions, carried forward with the
         # leaders' velocity: feeding forward the neighbours' own velocities
         # would make the two-sided averaging oscillate.
@@ -95,26 +88,18 @@ def follower_targets(
         from_right = pos[s + 1] + drift + np.column_stack([np.full(len(k), -form.lateral), rise])
         desired[k] = 0.5 * (from_left + from_right)
         followed[k], other[k] = s - 1, s + 1
-        half = np.array([ivs[i].size / 2 for i in k.tolist()])
-        side[k] = np.where(s - ends_a < half, CW, CCW)
-    # Stretched links (section 2.4): one (lateral, forward) per distinct angle.
-    links = {a: stretched_link(params, form, a) for a in set(np.asarray(angles, float).tolist())}
-    for anchor, step, turn in (("left", -1, CW), ("right", 1, CCW)):
+        side[k] = np.where(s - ends_a < roles.half[s], CW, CCW)
+    for anchor, step, turn in ((LEFT, -1, CW), (RIGHT, 1, CCW)):
         k = np.nonzero(kind == anchor)[0]
         if not len(k):
             continue
-        ch = np.array([links[float(angles[i])] for i in k.tolist()])
+        # Stretched links (section 2.4): one (lateral, forward) per distinct angle.
+        links = {a: stretched_link(params, form, a) for a in set(angles[k].tolist())}
+        ch = np.array([links[a] for a in angles[k].tolist()])
         s = slots[k]
         desired[k] = predicted[s + step] + np.column_stack([-step * ch[:, 0], signs[k] * ch[:, 1]])
         followed[k], side[k] = s + step, turn
     return Targets(desired, followed, other, side)
-
-
-def is_leader_slot(slot: int, iv: Interval, n: int) -> bool:
-    """Strip leaders (slots 0 and N-1) and made leaders lead; the rest follow."""
-    if slot in (0, n - 1):
-        return True
-    return (slot == iv.a and iv.left_leader) or (slot == iv.b and iv.right_leader)
 
 
 def needed_angle(params: Params, form: Formation, extent: float, links: int) -> float:

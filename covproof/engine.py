@@ -190,8 +190,8 @@ class Engine(Manoeuvres):
         if np.abs(self.pos - (ref + self.offsets)).max() > STEADY_TOL:
             return False
         ref[0] = 0.0  # the template's lateral place is fixed by the boundaries
-        dist, _ = self.world.nearest(self.pos)
         reach = self.obstacle_reach()
+        dist, _ = self.world.nearest(self.pos, within=reach)
         if (dist <= reach).any():
             return False
         to_end = self.cap[0] - (ref[1] + self.offsets[0, 1])

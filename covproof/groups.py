@@ -12,6 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import lru_cache
 
+import numpy as np
+
 MIN_SUBGROUP = 3  # §2.3: two leaders plus at least one robot in the middle
 
 
@@ -114,13 +116,61 @@ class Structure:
     intervals: tuple[Interval, ...]
     interval_of: tuple[int, ...]  # slot -> index into intervals
     made_leaders: tuple[tuple[int, int], ...]  # (slot, obstacle to follow)
+    _roles: list[Roles] = field(init=False, repr=False, compare=False, default_factory=list)
 
     def interval(self, slot: int) -> Interval:
         return self.intervals[self.interval_of[slot]]
 
     @property
+    def roles(self) -> Roles:
+        """Every slot's role as arrays (derived once; the controller reads them each period)."""
+        if not self._roles:
+            self._roles.append(Roles.of(self))
+        return self._roles[0]
+
+    @property
     def is_joined(self) -> bool:
         return len(self.intervals) == 1
+
+
+#: Role codes of :class:`Roles`: a leader, a follower in formation mode (both
+#: neighbours), one following slot i-1 (S1 of (3)) or slot i+1 (S2).
+LEAD, BOTH, LEFT, RIGHT = 0, 1, 2, 3
+_ANCHOR_CODE = {"both": BOTH, "left": LEFT, "right": RIGHT}
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Roles:
+    """Per-slot arrays of a :class:`Structure`: role code, subgroup ends, far end."""
+
+    code: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    half: np.ndarray  # half the subgroup's size
+    far_end: np.ndarray  # the subgroup's far end (-1 in formation mode)
+
+    @classmethod
+    def of(cls, structure: Structure) -> Roles:
+        n = len(structure.interval_of)
+        ivs = [structure.interval(s) for s in range(n)]
+        code = [
+            LEAD if is_leader_slot(s, iv, n) else _ANCHOR_CODE[iv.anchor]
+            for s, iv in enumerate(ivs)
+        ]
+        return cls(
+            np.array(code, dtype=np.int64),
+            np.array([iv.a for iv in ivs], dtype=np.int64),
+            np.array([iv.b for iv in ivs], dtype=np.int64),
+            np.array([iv.size / 2 for iv in ivs]),
+            np.array([iv.far_end for iv in ivs], dtype=np.int64),
+        )
+
+
+def is_leader_slot(slot: int, iv: Interval, n: int) -> bool:
+    """Strip leaders (slots 0 and N-1) and made leaders lead; the rest follow."""
+    if slot in (0, n - 1):
+        return True
+    return (slot == iv.a and iv.left_leader) or (slot == iv.b and iv.right_leader)
 
 
 def split_pair(a: int, b: int) -> tuple[int, int] | None:

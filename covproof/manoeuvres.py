@@ -17,12 +17,11 @@ from covproof.controller import (
     clamp,
     contour_step,
     follower_targets,
-    is_leader_slot,
     limit_step,
     needed_angle,
     step_towards,
 )
-from covproof.groups import Knowledge, Split, Structure, split_pair
+from covproof.groups import LEAD, Knowledge, Split, Structure, split_pair
 from covproof.leading import Leading
 from covproof.memory import sense_links
 from covproof.safety import make_safe
@@ -56,7 +55,7 @@ class Manoeuvres(Leading):
     def detect_obstacles(self) -> bool:
         """§2.2: a robot sees an obstacle closer than d_o within (-gamma, gamma)."""
         p = self.p
-        dist, idx = self.world.nearest(self.pos)
+        dist, idx = self.world.nearest(self.pos, within=p.d_o)
         close = np.nonzero(dist < p.d_o)[0]
         if len(close) == 0:
             return False
@@ -182,18 +181,15 @@ class Manoeuvres(Leading):
             views.setdefault(id(self.mem.know[s]), []).append(s)
         for slots_list in views.values():
             structure = self.structure_of(slots_list[0])
-            slots = np.array(
-                [s for s in slots_list if not is_leader_slot(s, structure.interval(s), n)],
-                dtype=np.int64,
-            )
-            for s in slots_list:
-                iv = structure.interval(s)
-                if s not in (0, n - 1) and is_leader_slot(s, iv, n):
-                    moves[s] = self.move_made_leader(s, structure)
+            roles = structure.roles
+            group = np.array(slots_list, dtype=np.int64)
+            leads = roles.code[group] == LEAD
+            slots = group[~leads]
+            for s in group[leads & (group != 0) & (group != n - 1)].tolist():
+                moves[s] = self.move_made_leader(s, structure)
             if len(slots) == 0:
                 continue
-            far = np.array([max(structure.interval(s).far_end, 0) for s in slots])
-            angles = self.mem.info_angle[slots, far]
+            angles = self.mem.info_angle[slots, np.maximum(roles.far_end[slots], 0)]
             tg = follower_targets(
                 p, self.form, structure, self.pos, predicted, self.vel, angles, slots
             )
@@ -234,7 +230,7 @@ class Manoeuvres(Leading):
                     self.pos[slots[g]], self.pos[tg.followed[g]], buffer=0.5 * p.wall_clearance
                 )
                 lost[g[hid]] = True
-            d_dist, d_ob = self.world.nearest(desired)
+            d_dist, d_ob = self.world.nearest(desired, within=self.world.offset)
             unreachable = d_dist < self.world.offset * 0.999
             blocked, b_ob = self.world.blocked_segments(
                 self.pos[slots], desired, buffer=p.robot_radius + 0.02
@@ -252,8 +248,7 @@ class Manoeuvres(Leading):
                 b_ob[following] = np.where(b_ob[following] >= 0, b_ob[following], w_ob)
             # Plain followers (no wall, nothing in the way, not the far end of a
             # split half) just head for their desired position: one array step.
-            far_ends = [structure.interval(s).far_end for s in slots.tolist()]
-            plain = ~(unreachable | blocked | lost | following) & (slots != np.array(far_ends))
+            plain = ~(unreachable | blocked | lost | following) & (slots != roles.far_end[slots])
             moves[slots[plain]] = step_towards(self.pos[slots[plain]], desired[plain], step)
             for k in np.nonzero(~plain)[0].tolist():
                 s = int(slots[k])
@@ -343,7 +338,7 @@ class Manoeuvres(Leading):
         blocked, which = self.world.blocked_segments(self.pos[[s]], self.pos[[nb]])
         if blocked[0]:
             return int(which[0])
-        dist, idx = self.world.nearest(self.pos[[s]])
+        dist, idx = self.world.nearest(self.pos[[s]], within=self.p.s_r)
         return int(idx[0]) if dist[0] <= self.p.s_r else -1
 
     def follower_move(
