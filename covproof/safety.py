@@ -33,9 +33,11 @@ def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np
         hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
         moves[hit] = 0.0
         return moves
+    # Only moves changed since the last obstacle check need checking again.
+    recheck = np.ones(len(pos), dtype=bool)
+    aside = Aside(pos, world)
     for _ in range(8):
-        hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
-        moves[hit] = 0.0
+        stop_at_obstacles(pos, moves, world, clear, recheck)
         bad = closest_approach(pos, moves, ci, cj) < gap
         if not bad.any():
             return moves
@@ -45,10 +47,10 @@ def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np
             moves[i] -= max(0.0, float(moves[i] @ n)) * n
             moves[j] += max(0.0, float(-(moves[j] @ n))) * n
             for r, sign in ((i, 1.0), (j, -1.0)):
-                give_way(pos, moves, world, r, sign * n, wanted[r])
+                give_way(moves, aside, r, sign * n, wanted[r])
+            recheck[[i, j]] = True
     # Still in conflict after bending: the robots involved wait a period.
-    hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
-    moves[hit] = 0.0
+    stop_at_obstacles(pos, moves, world, clear, recheck)
     for _ in range(p.N):
         bad = closest_approach(pos, moves, ci, cj) < gap
         if not bad.any():
@@ -69,9 +71,37 @@ def closest_approach(
     return np.hypot(closest[:, 0], closest[:, 1])
 
 
-def give_way(
-    pos: np.ndarray, moves: np.ndarray, world: World, r: int, towards: np.ndarray, wanted: float
+def stop_at_obstacles(
+    pos: np.ndarray, moves: np.ndarray, world: World, clear: float, recheck: np.ndarray
 ) -> None:
+    """Cancel the moves (of robots flagged in ``recheck``) that would touch an obstacle."""
+    idx = np.nonzero(recheck)[0]
+    hit, _ = world.blocked_segments(pos[idx], pos[idx] + moves[idx], buffer=clear)
+    moves[idx[hit]] = 0.0
+    recheck[:] = False
+
+
+class Aside:
+    """Which way each robot steps aside: away from its nearest obstacle (found once)."""
+
+    def __init__(self, pos: np.ndarray, world: World):
+        self.pos = pos
+        self.world = world
+        self.near: dict[int, np.ndarray | None] = {}
+
+    def away(self, r: int, side: np.ndarray) -> np.ndarray:
+        """``side`` or its opposite, whichever does not face r's nearest obstacle."""
+        if r not in self.near:
+            _, idx = self.world.nearest(self.pos[[r]])
+            found = self.world.nearest_points(self.pos[[r]], idx)[0] if idx[0] >= 0 else None
+            self.near[r] = found
+        near = self.near[r]
+        if near is not None and float((self.pos[r] - near) @ side) < 0.0:
+            return -side
+        return side
+
+
+def give_way(moves: np.ndarray, aside: Aside, r: int, towards: np.ndarray, wanted: float) -> None:
     """A robot stopped head-on by another steps aside, away from the nearest obstacle.
 
     Robots meeting on an obstacle's edge from opposite sides would otherwise
@@ -80,10 +110,4 @@ def give_way(
     """
     if wanted <= 0.0 or float(np.hypot(*moves[r])) > 0.2 * wanted:
         return
-    side = np.array([-towards[1], towards[0]])
-    _, idx = world.nearest(pos[[r]])
-    if idx[0] >= 0:
-        near = world.nearest_points(pos[[r]], idx)[0]
-        if float((pos[r] - near) @ side) < 0.0:
-            side = -side
-    moves[r] = side * 0.5 * wanted
+    moves[r] = aside.away(r, np.array([-towards[1], towards[0]])) * 0.5 * wanted
