@@ -135,15 +135,19 @@ class Leading:
             moves[s] = self.leader_move(s, st, v_lead)
 
     def has_passed(self, s: int, st: LeaderState) -> bool:
-        """The leader is past every obstacle it projected its boundary for.
+        """The leader and the neighbour it leads are past every obstacle it
+        projected its boundary for.
 
         Contact with the other subgroup cannot come back while the projected
         half keeps its extra width (docs/interpretation.md §9), so the leader
-        also returns once the obstacle is behind it.
+        also returns once the obstacle is behind it. Not before its neighbour
+        (as last heard of) is past too: moving in across the back of the
+        obstacle, it would pull its chain's places by (3) onto the obstacle
+        while the chain still goes round it, and the chain wraps round it.
         """
-        return all(
-            self.pos[s, 1] > self.world.max_y[ob] + self.world.offset for ob in st.projections
-        )
+        nb = s + 1 if st.outward < 0 else s - 1
+        rear = min(self.pos[s, 1], self.mem.info_pos[s, nb, 1])
+        return all(rear > self.world.max_y[ob] + self.world.offset for ob in st.projections)
 
     def leader_move(self, s: int, st: LeaderState, v_lead: float) -> np.ndarray:
         """Boundary following, going round boundary obstacles, dead ends (§2.5)."""

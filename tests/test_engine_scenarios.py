@@ -118,6 +118,20 @@ def test_figure6_left_dead_end_is_passed_after_outward_projections():
     assert trace.positions[k, leader, 0].max() > trace.strips[0].x_max + w / 8 - 1e-6
 
 
+def test_figure6_dead_end_leader_returns_only_once_its_neighbour_is_past():
+    # Returning before its chain is past, it pulled their places onto the
+    # obstacle; they circled it and left 1.3 m² unsensed behind it (COV).
+    from covproof.properties import check_cov
+
+    trace = run("figure6-dead-end")
+    back = trace.events_of("boundary_restored")[0]
+    k = int(np.searchsorted(trace.times, back.t))
+    neighbour = trace.params.N - 2
+    top = max(y for _, y in trace.layout.obstacles[0].exterior.coords)
+    assert trace.positions[k, neighbour, 1] > top
+    assert check_cov(trace).verdict == "holds"
+
+
 def test_figure7_three_strips_alternate_heading_and_leader_sides():
     trace = run("figure7")
     assert [e.data["heading"] for e in trace.events_of("transition_end")] == [-1, 1]
