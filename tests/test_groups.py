@@ -1,0 +1,68 @@
+"""Who follows whom, derived from split facts: structures and their role arrays."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from covproof.groups import (
+    BOTH,
+    LEAD,
+    LEFT,
+    RIGHT,
+    Knowledge,
+    Split,
+    derive_structure,
+    split_pair,
+)
+
+N = 12
+TOP = Split(ident=1, low=5, a=0, b=11, obstacle=0, depth=1)
+# The left half [0, 5] splits again between 2 and 3; slot 5 is made a leader
+# following obstacle 0 (section 2.3).
+NESTED = Split(
+    ident=2, low=2, a=0, b=5, obstacle=1, depth=2, made_leader=5, lead_obstacle=0, parent=1
+)
+
+
+def test_a_joined_group_has_two_leaders_and_formation_followers():
+    roles = Knowledge().structure(N).roles
+    assert roles.code.tolist() == [LEAD] + [BOTH] * (N - 2) + [LEAD]
+    assert (roles.far_end == -1).all()
+
+
+def test_a_split_makes_two_halves_following_their_leaders():
+    know = Knowledge(frozenset({TOP}))
+    roles = know.structure(N).roles
+    # Left half follows slot i-1 (S1), right half slot i+1 (S2); 5 and 6 are far ends.
+    assert roles.code.tolist() == [LEAD] + [LEFT] * 5 + [RIGHT] * 5 + [LEAD]
+    assert roles.far_end.tolist() == [5] * 6 + [6] * 6
+    assert roles.a.tolist() == [0] * 6 + [6] * 6
+
+
+def test_a_nested_split_makes_its_end_robot_a_leader():
+    know = Knowledge(frozenset({TOP, NESTED}))
+    structure = know.structure(N)
+    assert structure.made_leaders == ((5, 0),)
+    roles = structure.roles
+    assert roles.code[:6].tolist() == [LEAD, LEFT, LEFT, RIGHT, RIGHT, LEAD]
+    assert roles.far_end[:6].tolist() == [2, 2, 2, 3, 3, 3]
+    # Once released, slot 5 follows again and [3, 5] follows its left end.
+    released = Knowledge(frozenset({TOP, NESTED}), released=frozenset({2}))
+    assert released.structure(N).roles.code[3:6].tolist() == [LEFT, LEFT, LEFT]
+
+
+def test_structures_are_derived_once_per_knowledge_and_agree_with_derive_structure():
+    know = Knowledge(frozenset({TOP, NESTED}), rejoined=frozenset({2}))
+    assert know.active == (TOP,)
+    assert know.structure(N) is know.structure(N)
+    assert know.structure(N) == derive_structure(N, know.active, know.released)
+    assert know.structure(N).roles is know.structure(N).roles
+    assert np.array_equal(
+        know.structure(N).roles.code, Knowledge(frozenset({TOP})).structure(N).roles.code
+    )
+
+
+def test_halves_split_only_into_subgroups_of_at_least_three():
+    assert split_pair(0, 11) == (5, 6)
+    assert split_pair(0, 5) == (2, 3)
+    assert split_pair(0, 4) is None
