@@ -1,10 +1,12 @@
 """The discrete-event engine: the one mutable core; it returns a frozen Trace.
 
 A run sweeps the strips in order. In steady formation motion (the group
-joined and in its preferred formation, leaders on their boundaries, no
-obstacle within sensing range) the engine jumps straight to the next event:
-an obstacle coming within s_r of a robot, or the strip end. Otherwise it steps
-every robot's controller with the control period ``dt``. Every sample is a
+joined and in its preferred formation, leaders on their boundaries, every
+chain link sensed, no robot near enough to an obstacle to react to it) the
+engine jumps to the next event: a robot coming that near an obstacle, a
+sensed link appearing or vanishing, or the strip end (the last control
+instant before the event, then steps onto it). Otherwise it steps every
+robot's controller with the control period ``dt``. Every sample is a
 row of the trace; between samples each robot moves on a straight segment at
 constant speed, so the trace is exact.
 
@@ -29,11 +31,11 @@ from covproof.controller import (
 )
 from covproof.formation import plan_strips, preferred_formation, slot_to_robot, to_local, to_world
 from covproof.layout import Layout
-from covproof.leading import LeaderState
+from covproof.leading import LOOK_AHEAD, LeaderState
 from covproof.manoeuvres import Manoeuvres
-from covproof.memory import Memories
+from covproof.memory import Memories, sensed_pairs
 from covproof.params import Params
-from covproof.safety import make_safe
+from covproof.safety import closest_approach, make_safe
 from covproof.trace import Event, Strip, Trace
 from covproof.world import World
 
@@ -190,16 +192,26 @@ class Engine(Manoeuvres):
         if np.abs(self.pos - (ref + self.offsets)).max() > STEADY_TOL:
             return False
         ref[0] = 0.0  # the template's lateral place is fixed by the boundaries
-        reach = self.obstacle_reach()
+        # The jump also closes the deviation from the formation and snaps it to
+        # the boundaries: every robot strays at most ``wobble`` from translating.
+        snap = ref + self.offsets - self.pos
+        wobble = float(np.hypot(snap[:, 0], snap[:, 1]).max())
+        reach = self.obstacle_reach() + wobble
         dist, _ = self.world.nearest(self.pos, within=reach)
         if (dist <= reach).any():
             return False
         to_end = self.cap[0] - (ref[1] + self.offsets[0, 1])
         travel = min(
-            to_end,
             self.world.first_approach(self.pos, to_end, reach),
-            self.first_sight_change(to_end) - LINK_MARGIN,
+            self.first_sight_change(to_end, snap, wobble) - LINK_MARGIN,
         )
+        if travel < to_end:
+            # Stop on the control-period grid, as a stepped run would, and
+            # step from there onto the event.
+            period = p.v * p.dt
+            travel = math.floor(travel / period) * period
+        else:
+            travel = to_end
         if travel <= 2 * p.v * p.dt:
             return False
         target = ref + self.offsets + (0.0, travel)
@@ -217,29 +229,37 @@ class Engine(Manoeuvres):
         """Closest a robot may come to an obstacle while the formation just translates.
 
         Within it a robot may detect the obstacle (d_o) or its controller may
-        react to the obstacle's edge (the wall clearance plus a period's move
+        react to the obstacle's edge (the wall clearance plus a period's move,
         and the leaders' look-ahead); farther away only line of sight matters.
         """
         p = self.p
-        return max(p.d_o, self.world.offset + 2 * p.v_max * p.dt + 0.2) + 0.05
+        edge = self.world.offset + 2 * p.v_max * p.dt + 2 * LOOK_AHEAD
+        return max(p.d_o, edge) + 0.05
 
-    def first_sight_change(self, travel: float) -> float:
+    def first_sight_change(self, travel: float, snap: np.ndarray, wobble: float) -> float:
         """Forward travel after which some sensed link may appear or vanish.
 
-        Returns 0 if a neighbour in the chain is not sensed now: then the
-        formation is not in steady motion.
+        ``snap`` is each robot's move besides the translation (``wobble`` its
+        largest length). Returns 0 if the jump is not steady motion: a chain
+        neighbour not sensed now, or a pair coming into or out of range.
         """
         pos = self.pos
-        diff = pos[:, None, :] - pos[None, :, :]
-        in_range = np.triu(np.hypot(diff[..., 0], diff[..., 1]) <= self.p.s_r * (1 + 1e-9), 1)
-        i, j = np.nonzero(in_range)
-        blocked, _ = self.world.blocked_segments(pos[i], pos[j])
+        i, j, blocked = sensed_pairs(pos, self.world, self.p.s_r)
         chain = j == i + 1
         if chain.sum() < self.p.N - 1 or blocked[chain].any():
             return 0.0
-        # A jump also closes the formation's deviation (at most STEADY_TOL a
-        # coordinate per robot), so links may stray that much from rigid motion.
-        wobble = STEADY_TOL * math.sqrt(2.0)
+        # Distances change only by the snap: no pair may cross s_r during it.
+        a, b = np.triu_indices(self.p.N, 1)
+        closest = closest_approach(pos, snap, a, b)
+        rng = self.p.s_r * (1 + 1e-9)
+        at_end = np.hypot(*(pos[a] + snap[a] - pos[b] - snap[b]).T) <= rng
+        ever = closest <= rng
+        at_start = np.zeros(len(a), dtype=bool)
+        at_start[(i * (2 * self.p.N - i - 1)) // 2 + (j - i - 1)] = True  # triu order
+        # Distance along linear motion is convex: in range at both ends is in
+        # range throughout; out at both ends must not dip in between.
+        if not (np.array_equal(at_end, at_start) and np.array_equal(ever, at_start)):
+            return 0.0
         return self.world.first_link_change(pos[i], pos[j], blocked, travel, wobble)
 
     # ---------------------------------------------------------- strip ends

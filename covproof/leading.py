@@ -26,6 +26,9 @@ from covproof.controller import (
 )
 from covproof.groups import Knowledge, Structure
 
+#: How far (m) beyond its next step a leader looks for an obstacle on its line.
+LOOK_AHEAD = 0.1
+
 
 @dataclass(slots=True)
 class LeaderState:
@@ -157,7 +160,7 @@ class Leading:
         dir_in = CCW if st.outward < 0 else CW
         target = np.array([st.line_x, pos[1] + v_lead * dt])
         straight = step_towards(pos, target, p.v_max * dt)
-        look = straight + (0.0, 0.1 if v_lead > 0 else 0.0)
+        look = straight + (0.0, LOOK_AHEAD if v_lead > 0 else 0.0)
         blocked, which = self.world.blocked_segments(
             pos[None], (pos + look)[None], buffer=p.robot_radius + 0.5 * p.wall_clearance
         )

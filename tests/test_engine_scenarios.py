@@ -186,18 +186,23 @@ def test_same_inputs_same_trace_bit_for_bit():
     assert [e.to_json() for e in a.events] == [e.to_json() for e in b.events]
 
 
-def test_fixed_stepping_is_the_same_model():
-    """Jumping over steady motion changes the samples, not where robots go."""
-    p = Params()
-    lay = SCENARIOS["figure4"](p)
+@pytest.mark.parametrize("name", ["figure4", "figure6-dead-end", "nested"])
+def test_fixed_stepping_is_the_same_model(name):
+    """Jumping over steady motion changes the samples, not what happens: a
+    jump stops on the control-period grid, so both runs see the same events
+    at the same instants (up to rounding) and sweep the same ground."""
+    from covproof.properties import check_cov
+
+    p = Params(N=12) if name == "nested" else Params()
+    lay = SCENARIOS[name](p)
     jumped, stepped = simulate(p, lay), simulate(p, lay, jump=False)
     assert len(stepped.times) > len(jumped.times)
-    main = {"split", "rejoin", "strip_end", "finish"}
-    assert [e.kind for e in jumped.events if e.kind in main] == [
-        e.kind for e in stepped.events if e.kind in main
+    assert [(e.kind, e.robots) for e in jumped.events] == [
+        (e.kind, e.robots) for e in stepped.events
     ]
-    assert robots_of(jumped, "wall_follow_on") == robots_of(stepped, "wall_follow_on")
-    assert stepped.times[-1] == pytest.approx(jumped.times[-1], abs=1.0)
+    # A strip end is met exactly by a jump and to the period by stepping.
+    assert [e.t for e in jumped.events] == pytest.approx([e.t for e in stepped.events], abs=p.dt)
+    assert check_cov(jumped).margin == pytest.approx(check_cov(stepped).margin, abs=1e-3)
 
 
 @pytest.mark.parametrize("n", [3, 4, 6, 7, 12, 20])

@@ -75,7 +75,14 @@ def thin_post(p: Params) -> Layout:
 
 
 @pytest.mark.parametrize(
-    ("name", "d_o"), [("default", 2.5), ("benchmark", 2.5), ("thin-post", 0.5)]
+    ("name", "d_o"),
+    [
+        ("default", 2.5),
+        ("benchmark", 2.5),
+        ("figure6-dead-end", 2.5),  # jumps only far from its boundary obstacle
+        ("benchmark", 0.5),
+        ("thin-post", 0.5),
+    ],
 )
 def test_jumps_never_cross_a_change_of_sensed_links(name, d_o):
     """Between two samples a jump only translates: which robots sense each other
@@ -100,23 +107,28 @@ def test_jumps_never_cross_a_change_of_sensed_links(name, d_o):
     for k in jumps.tolist():
         start = trace.positions[k]
         move = trace.positions[k + 1] - start
-        # A translation, closing the small deviation allowed in steady motion.
-        assert np.ptp(move, axis=0).max() <= 2 * STEADY_TOL + 1e-9
+        # A translation along the strip, closing the small deviation allowed
+        # in steady motion (and snapping the formation to the boundaries).
+        forward = np.median(move, axis=0)
+        assert np.abs(move - forward).max() <= 2 * STEADY_TOL + 1e-9
         links = sense_links(start, world, p.s_r)
         dist, _ = world.nearest(start)
         near += bool((dist <= p.s_r).any())
         for frac in np.linspace(0.0, 1.0, 41)[1:]:
             assert np.array_equal(sense_links(start + frac * move, world, p.s_r), links)
     assert len(jumps) >= 2
-    assert near > 0  # some jumps pass obstacles within sensing range
+    if name != "figure6-dead-end":
+        assert near > 0  # some jumps pass obstacles within sensing range
 
 
 def test_a_wobbling_link_is_watched_against_grown_and_shrunk_obstacles():
     world = world_of(box(0.5, 3.0, 1.5, 4.0))
     a, b = np.array([[0.0, 0.0]]), np.array([[2.0, 0.0]])
-    assert world.first_link_change(a, b, np.array([False]), 10.0, 0.1) < 2.9
+    grown = world.first_link_change(a, b, np.array([False]), 10.0, 0.1)
+    assert grown == pytest.approx(3.0 - 0.101, abs=1e-3)
     a, b = np.array([[0.0, 3.5]]), np.array([[2.0, 3.5]])
-    assert world.first_link_change(a, b, np.array([True]), 10.0, 0.1) <= 0.4
+    shrunk = world.first_link_change(a, b, np.array([True]), 10.0, 0.1)
+    assert shrunk == pytest.approx(0.5 - 0.101, abs=1e-3)
     # A sliver thinner than the wobble gives a blocked link no cover at all.
     thin = world_of(box(0.5, 3.0, 1.5, 3.1))
     a, b = np.array([[0.0, 3.05]]), np.array([[2.0, 3.05]])
