@@ -157,13 +157,16 @@ class Roles:
             LEAD if is_leader_slot(s, iv, n) else _ANCHOR_CODE[iv.anchor]
             for s, iv in enumerate(ivs)
         ]
-        return cls(
+        arrays = (
             np.array(code, dtype=np.int64),
             np.array([iv.a for iv in ivs], dtype=np.int64),
             np.array([iv.b for iv in ivs], dtype=np.int64),
             np.array([iv.size / 2 for iv in ivs]),
             np.array([iv.far_end for iv in ivs], dtype=np.int64),
         )
+        for arr in arrays:  # shared by every robot with this knowledge: read-only
+            arr.setflags(write=False)
+        return cls(*arrays)
 
 
 def is_leader_slot(slot: int, iv: Interval, n: int) -> bool:

@@ -186,7 +186,9 @@ class World:
         last obstacle, shrunk by ``wobble``, that covered it at t = 0. For a
         convex obstacle O the link meets O exactly while (0, t) lies in
         O (+) (-link) = conv((O - a) U (O - b)), so each (link, obstacle) pair
-        gives an interval of t, found exactly. Conservative: buffers are
+        gives an interval of t, found exactly (obstacles must be convex, as
+        layouts guarantee: for a blocked link the hull would over-cover a
+        non-convex one). Conservative: buffers are
         drawn a little wider than ``wobble`` (their polygons are inscribed),
         and for blocked links only the longest single covering interval
         counts. Returns ``inf`` if nothing changes within ``travel``.
@@ -205,8 +207,10 @@ class World:
         if reach > 0.0:
             # Clear links watch the obstacle grown by the wobble, blocked ones
             # the obstacle shrunk by it (which may vanish: then no cover).
-            grown = shapely.buffer(obstacles, reach, quad_segs=QUAD_SEGS)
-            obstacles = np.where(blocked[link_i], shapely.buffer(obstacles, -reach), grown)
+            was = blocked[link_i]
+            obstacles = obstacles.copy()
+            obstacles[~was] = shapely.buffer(obstacles[~was], reach, quad_segs=QUAD_SEGS)
+            obstacles[was] = shapely.buffer(obstacles[was], -reach)
         coords, which = shapely.get_coordinates(obstacles, return_index=True)
         shifted = np.concatenate([coords - a[link_i][which], coords - b[link_i][which]])
         owner = np.concatenate([which, which])

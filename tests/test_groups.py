@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import numpy as np
+import pytest
 
 from covproof.groups import (
     BOTH,
@@ -12,6 +12,7 @@ from covproof.groups import (
     Knowledge,
     Split,
     derive_structure,
+    is_leader_slot,
     split_pair,
 )
 
@@ -51,15 +52,29 @@ def test_a_nested_split_makes_its_end_robot_a_leader():
     assert released.structure(N).roles.code[3:6].tolist() == [LEFT, LEFT, LEFT]
 
 
-def test_structures_are_derived_once_per_knowledge_and_agree_with_derive_structure():
+@pytest.mark.parametrize(
+    "facts",
+    [frozenset(), frozenset({TOP}), frozenset({TOP, NESTED})],
+    ids=["joined", "split", "nested"],
+)
+def test_roles_agree_with_the_intervals_slot_by_slot(facts):
+    derive_structure.cache_clear()
+    structure = Knowledge(facts).structure(N)
+    roles = structure.roles
+    codes = {"both": BOTH, "left": LEFT, "right": RIGHT}
+    for s in range(N):
+        iv = structure.interval(s)
+        want = LEAD if is_leader_slot(s, iv, N) else codes[iv.anchor]
+        assert roles.code[s] == want, s
+        assert (roles.a[s], roles.b[s], roles.far_end[s]) == (iv.a, iv.b, iv.far_end)
+    assert not roles.code.flags.writeable  # shared by every robot: read-only
+
+
+def test_structures_are_derived_once_per_knowledge():
     know = Knowledge(frozenset({TOP, NESTED}), rejoined=frozenset({2}))
     assert know.active == (TOP,)
     assert know.structure(N) is know.structure(N)
-    assert know.structure(N) == derive_structure(N, know.active, know.released)
     assert know.structure(N).roles is know.structure(N).roles
-    assert np.array_equal(
-        know.structure(N).roles.code, Knowledge(frozenset({TOP})).structure(N).roles.code
-    )
 
 
 def test_halves_split_only_into_subgroups_of_at_least_three():
