@@ -136,6 +136,10 @@ def test_strip_end_case_against_the_engine() -> None:
 #: strict xfails so that they fail loudly once the engine passes them.
 MODEL_FINDINGS = {
     "nesting_depth/nested": "chain links stretch past s_r while split (CON; docs/bounds.md, results)",
+    "half_group_span/wedge": (
+        "inside, the entry half's middle robot chatters on and off the wedge's edge and the "
+        "run ends stuck (STK, COV; docs/bounds.md, results)"
+    ),
 }
 
 
