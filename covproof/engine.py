@@ -33,7 +33,7 @@ from covproof.formation import plan_strips, preferred_formation, slot_to_robot, 
 from covproof.layout import Layout
 from covproof.leading import LOOK_AHEAD, LeaderState
 from covproof.manoeuvres import Manoeuvres
-from covproof.memory import Memories, sensed_pairs
+from covproof.memory import Memories, is_in_range
 from covproof.params import Params
 from covproof.safety import closest_approach, make_safe
 from covproof.trace import Event, Strip, Trace
@@ -153,8 +153,7 @@ class Engine(Manoeuvres):
             0: LeaderState(0.0, 0.0, -1.0),
             n - 1: LeaderState(self.strip.width, self.strip.width, 1.0),
         }
-        front = self.form.forward
-        self.cap = {s: self.length - (front - self.offsets[s, 1]) for s in (0, n - 1)}
+        self.cap = {s: self.end_y(s) for s in (0, n - 1)}
         self.phase = "sweep"
         self.best_progress, self.progress_t = float(self.pos[:, 1].mean()), self.t
 
@@ -244,20 +243,19 @@ class Engine(Manoeuvres):
         neighbour not sensed now, or a pair coming into or out of range.
         """
         pos = self.pos
-        i, j, blocked = sensed_pairs(pos, self.world, self.p.s_r)
+        a, b = np.triu_indices(self.p.N, 1)
+        at_start = is_in_range(np.hypot(*(pos[a] - pos[b]).T), self.p.s_r)
+        i, j = a[at_start], b[at_start]
+        blocked, _ = self.world.blocked_segments(pos[i], pos[j])
         chain = j == i + 1
         if chain.sum() < self.p.N - 1 or blocked[chain].any():
             return 0.0
-        # Distances change only by the snap: no pair may cross s_r during it.
-        a, b = np.triu_indices(self.p.N, 1)
-        closest = closest_approach(pos, snap, a, b)
-        rng = self.p.s_r * (1 + 1e-9)
-        at_end = np.hypot(*(pos[a] + snap[a] - pos[b] - snap[b]).T) <= rng
-        ever = closest <= rng
-        at_start = np.zeros(len(a), dtype=bool)
-        at_start[(i * (2 * self.p.N - i - 1)) // 2 + (j - i - 1)] = True  # triu order
-        # Distance along linear motion is convex: in range at both ends is in
-        # range throughout; out at both ends must not dip in between.
+        # Distances change only by the snap. Along linear motion distance is
+        # convex: in range at both ends is in range throughout, and out at
+        # both ends must not dip in between.
+        end = pos + snap
+        at_end = is_in_range(np.hypot(*(end[a] - end[b]).T), self.p.s_r)
+        ever = is_in_range(closest_approach(pos, snap, a, b), self.p.s_r)
         if not (np.array_equal(at_end, at_start) and np.array_equal(ever, at_start)):
             return 0.0
         return self.world.first_link_change(pos[i], pos[j], blocked, travel, wobble)

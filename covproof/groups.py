@@ -116,17 +116,14 @@ class Structure:
     intervals: tuple[Interval, ...]
     interval_of: tuple[int, ...]  # slot -> index into intervals
     made_leaders: tuple[tuple[int, int], ...]  # (slot, obstacle to follow)
-    _roles: list[Roles] = field(init=False, repr=False, compare=False, default_factory=list)
+    #: Every slot's role as arrays, derived once (the controller reads them each period).
+    roles: Roles = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "roles", Roles.of(self))
 
     def interval(self, slot: int) -> Interval:
         return self.intervals[self.interval_of[slot]]
-
-    @property
-    def roles(self) -> Roles:
-        """Every slot's role as arrays (derived once; the controller reads them each period)."""
-        if not self._roles:
-            self._roles.append(Roles.of(self))
-        return self._roles[0]
 
     @property
     def is_joined(self) -> bool:

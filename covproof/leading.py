@@ -78,14 +78,9 @@ class Leading:
         leader drives on along its formation line, as a strip leader along its
         boundary: one that waited would hold its subgroup and the meeting in
         place (docs/interpretation.md §8)."""
-        fe = iv.far_end
-        lead = 0.0
-        if fe >= 0:
-            lead = (self.pos[s, 1] - self.offsets[s, 1]) - (
-                self.mem.info_pos[s, fe, 1] - self.offsets[fe, 1]
-            )
+        lead = self.lead_over(s, iv.far_end) if iv.far_end >= 0 else 0.0
         ahead = self.pos[s, 1] + leader_speed(self.p, True, lead) * self.p.dt
-        end = self.length - (self.form.forward - self.offsets[s, 1])  # as strip leaders' cap
+        end = self.end_y(s)
         target = np.array([self.offsets[s, 0], min(ahead, max(end, self.pos[s, 1]))])
         return step_towards(self.pos[s], target, self.p.v_max * self.p.dt)
 
@@ -118,24 +113,28 @@ class Leading:
             ):
                 st.line_x = st.base_x
                 self.emit("boundary_restored", [s])
-            lead = 0.0
-            if split and iv.far_end >= 0:
-                fe = iv.far_end
-                lead = (self.pos[s, 1] - self.offsets[s, 1]) - (
-                    self.mem.info_pos[s, fe, 1] - self.offsets[fe, 1]
-                )
+            lead = self.lead_over(s, iv.far_end) if split and iv.far_end >= 0 else 0.0
             v_lead = leader_speed(p, split, lead)
             other = n - 1 - s
             if self.mem.info_t[s, other] >= self.t - 1e-9:
                 # Keep level with the other leader while news of it is current
                 # (it is relayed through the group); stale news is ignored, or
                 # two separated leaders would each wait for the other.
-                ahead = (self.pos[s, 1] - self.offsets[s, 1]) - (
-                    self.mem.info_pos[s, other, 1] - self.offsets[other, 1]
-                )
+                ahead = self.lead_over(s, other)
                 v_lead = min(v_lead, p.v * clamp(1.0 - ahead / 0.5, 0.0, 1.0))
             v_lead = max(0.0, min(v_lead, (self.cap[s] - self.pos[s, 1]) / p.dt))
             moves[s] = self.leader_move(s, st, v_lead)
+
+    def lead_over(self, s: int, other: int) -> float:
+        """How far ``s`` is ahead along the strip of ``other`` as it last heard of
+        it, each measured from its own place in the formation."""
+        return (self.pos[s, 1] - self.offsets[s, 1]) - (
+            self.mem.info_pos[s, other, 1] - self.offsets[other, 1]
+        )
+
+    def end_y(self, s: int) -> float:
+        """Where slot ``s`` stops at the strip end: the formation's front on the end line."""
+        return self.length - (self.form.forward - self.offsets[s, 1])
 
     def has_passed(self, s: int, st: LeaderState) -> bool:
         """The leader and the neighbour it leads are past every obstacle it

@@ -23,7 +23,7 @@ from covproof.controller import (
 )
 from covproof.groups import LEAD, Knowledge, Split, Structure, split_pair
 from covproof.leading import Leading
-from covproof.memory import sense_links
+from covproof.memory import is_in_range, sense_links
 from covproof.safety import make_safe
 
 
@@ -307,7 +307,7 @@ class Manoeuvres(Leading):
     def is_hidden(self, s: int, nb: int) -> bool:
         """Would ``nb`` be in range where it was last heard of, but behind an obstacle?"""
         where = self.mem.info_pos[s, [nb]]
-        if math.dist(self.pos[s], where[0]) > self.p.s_r * (1 + 1e-9):
+        if not is_in_range(math.dist(self.pos[s], where[0]), self.p.s_r):
             return False
         blocked, _ = self.world.blocked_segments(self.pos[[s]], where)
         return bool(blocked[0])

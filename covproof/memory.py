@@ -15,29 +15,20 @@ from covproof.groups import Knowledge
 from covproof.world import World
 
 
-def pairs_in_range(pos: np.ndarray, s_r: float) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs i < j of robots within range s_r of each other.
+def is_in_range(dist: np.ndarray, s_r: float) -> np.ndarray:
+    """Which distances are within sensing range.
 
     Closed range (DESIGN.md: sensed iff |p_i - p_j| <= s_r), with a relative
     1e-9 so that a link of exactly s_r = d survives floating-point rounding.
     """
-    diff = pos[:, None, :] - pos[None, :, :]
-    dist = np.hypot(diff[..., 0], diff[..., 1])
-    return np.nonzero(np.triu(dist <= s_r * (1 + 1e-9), 1))
-
-
-def sensed_pairs(
-    pos: np.ndarray, world: World, s_r: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pairs i < j within range, and whether an obstacle blocks their line of sight."""
-    i, j = pairs_in_range(pos, s_r)
-    blocked, _ = world.blocked_segments(pos[i], pos[j])
-    return i, j, blocked
+    return dist <= s_r * (1 + 1e-9)
 
 
 def sense_links(pos: np.ndarray, world: World, s_r: float) -> np.ndarray:
     """``seen[i, j]``: robots i and j sense each other (range s_r, line of sight)."""
-    i, j, blocked = sensed_pairs(pos, world, s_r)
+    diff = pos[:, None, :] - pos[None, :, :]
+    i, j = np.nonzero(np.triu(is_in_range(np.hypot(diff[..., 0], diff[..., 1]), s_r), 1))
+    blocked, _ = world.blocked_segments(pos[i], pos[j])
     seen = np.zeros((len(pos), len(pos)), dtype=bool)
     ok = ~blocked
     seen[i[ok], j[ok]] = True

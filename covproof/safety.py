@@ -74,7 +74,10 @@ def closest_approach(
 def stop_at_obstacles(
     pos: np.ndarray, moves: np.ndarray, world: World, clear: float, recheck: np.ndarray
 ) -> None:
-    """Cancel the moves (of robots flagged in ``recheck``) that would touch an obstacle."""
+    """Cancel the moves (of robots flagged in ``recheck``) that would touch an obstacle.
+
+    Clears ``recheck``: the caller flags the robots whose moves it changes next.
+    """
     idx = np.nonzero(recheck)[0]
     hit, _ = world.blocked_segments(pos[idx], pos[idx] + moves[idx], buffer=clear)
     moves[idx[hit]] = 0.0
