@@ -185,6 +185,7 @@ class Cells:
             right=((k, True),),
             fresh=True,
             tracer=1 if lone_l >= 0 else min(pl.tracer, 0),
+            cups=tuple(c for c in pl.cups if c[1] == "left"),
         )
         rp = replace(
             pl,
@@ -194,6 +195,7 @@ class Cells:
             left=((k, True),),
             fresh=True,
             tracer=-1 if lone_r >= 0 else max(pl.tracer, 0),
+            cups=tuple(c for c in pl.cups if c[1] == "right"),
         )
         made = [max(new_l, lone_l), max(new_r, lone_r)]
         group = sorted(int(self.slot_robot[s]) for s in self.members(pl))
@@ -289,6 +291,7 @@ class Cells:
             # The two extra leaders, now coverers, relocate to their lanes in
             # turn (straight together, their ways would cross above the top).
             fresh=True,
+            cups=(*lp.cups, *rp.cups),
         )
         self.emit(t, "rejoin", [s for s in (lp.right_leader, rp.left_leader) if s >= 0], obstacle=k)
         return merged

@@ -30,6 +30,7 @@ import numpy as np
 import shapely
 
 from covproof.baseline.cells import Cells
+from covproof.baseline.cups import Cups
 from covproof.baseline.geometry import CentreObstacle, centre_obstacles, interiors, spans_at
 from covproof.baseline.motion import Motion
 from covproof.baseline.platoon import Platoon
@@ -99,7 +100,7 @@ def simulate_baseline(params: Params, layout: Layout) -> Trace:
     return BaselineEngine(params, layout).run()
 
 
-class BaselineEngine(Motion, Cells):
+class BaselineEngine(Motion, Cells, Cups):
     """One run of the baseline. Call :meth:`run` once."""
 
     def __init__(self, params: Params, layout: Layout) -> None:
@@ -299,7 +300,13 @@ class BaselineEngine(Motion, Cells):
     def advance(self, pl: Platoon, waiting: list[Platoon]) -> list[Platoon]:
         """One pass of a platoon (or its split, merge or end); the platoons to continue with."""
         pl = self.take_joiners(pl)
-        if pl.y >= self.length - EPS:
+        at_end = pl.y >= self.length - EPS
+        if pl.cups:
+            swept = self.sweep_cups(pl, force=at_end)
+            if at_end:  # once more, so that the strip's end time is after the sweep
+                return [swept]
+            pl = swept
+        if at_end:
             return []
         y = self.next_height(pl.y)
         # Bounds that end here: an obstacle the platoon split at means waiting for its sibling.
@@ -311,6 +318,8 @@ class BaselineEngine(Motion, Cells):
                 return self.wait_or_merge(pl, side, k, waiting)
             if k >= 0 and y >= self.obs[k].top - EPS:
                 pl = replace(pl, **{side: stack[:-1]})
+                if stack[-2][0] < 0:  # a cup opens only against the strip boundary
+                    pl = self.note_cup(pl, k, side)
         pl, more = self.meet_obstacles(pl, y)
         if self.stuck:
             return []

@@ -322,6 +322,16 @@ class Motion:
                 f[cross] - f[cross + 1]
             )
             cand += [yc, yc - RAMP, yc + RAMP]
+            # Where the near side (the one it is pushed onto) crosses the boundary, the
+            # leader turns onto it exactly there: cutting that corner left the
+            # footprint short of the obstacle's face (a PHY hole under a sloping face).
+            near = ob.right if side == "left" else ob.left
+            g = near.xs - x_bound
+            cross = np.nonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)[0]
+            cand.append(
+                near.ys[cross]
+                + (near.ys[cross + 1] - near.ys[cross]) * g[cross] / (g[cross] - g[cross + 1])
+            )
         e = np.concatenate(cand)
         ys = np.unique(np.concatenate([[here[1], h], e[(e > here[1]) & (e < h)]]))
         xs = np.full(len(ys), x_bound)

@@ -32,6 +32,9 @@ class Platoon:
         +1 (-1): its right (left) bound is an obstacle it split at with no
         extra leader of its own; its one coverer there is that leader too and
         retraces the obstacle's side after every crossing that ends at it.
+    cups
+        ``(obstacle, side)`` of the cups behind boundary obstacles it has
+        passed and not swept yet (:mod:`covproof.baseline.cups`).
     """
 
     pid: int
@@ -45,3 +48,4 @@ class Platoon:
     t: float
     fresh: bool = False
     tracer: int = 0
+    cups: tuple[tuple[int, str], ...] = ()
