@@ -49,6 +49,8 @@ OVERLAP_SPACING = 0.9
 LEAD_DIAMETERS = 2.0
 #: Heights closer than this count as equal (m).
 EPS = 1e-9
+#: Height step of the search for the last pass under a held-up extra leader (m).
+MIN_STEP = 0.02
 #: How much wider PHY's obstacle band is than the gap the robots keep (m):
 #: the margin by which the footprints reach past the band's edge.
 BAND_SLACK = 0.01
@@ -349,8 +351,25 @@ class BaselineEngine(Motion, Cells, Cups):
             return self.leave_cell(pl, y, waiting)
         blocked = self.leader_in_the_way(pl, y, a, b)
         if blocked is not None:
+            # The cell ends under the held leader, but first with the highest pass the
+            # separation rule allows: ending it one spacing lower left a band taller than
+            # a footprint between its last pass and the merged one (a PHY hole).
+            last = self.last_clear_height(pl, y)
+            if last is not None:
+                return [self.pass_at(pl, last)]
             return self.wait_or_merge(pl, *blocked, waiting)
         return [self.pass_at(pl, y)]
+
+    def last_clear_height(self, pl: Platoon, y: float) -> float | None:
+        """Highest height between the last pass and ``y`` whose pass keeps a robot from a held leader.
+
+        ``None`` when there is none at least ``MIN_STEP`` above the last pass.
+        """
+        for h in np.arange(y - MIN_STEP, pl.y + MIN_STEP - EPS, -MIN_STEP):
+            a, b = self.interval(pl, float(h))
+            if b - a > EPS and self.leader_in_the_way(pl, float(h), a, b) is None:
+                return float(h)
+        return None
 
     def next_height(self, y: float) -> float:
         """The next pass height: one spacing on, but never past a critical height or the strip end."""
