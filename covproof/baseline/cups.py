@@ -1,4 +1,4 @@
-"""Cups: the cells behind an obstacle on a strip boundary that the forward sweep cannot enter.
+"""What the straight forward passes miss: cups behind boundary obstacles, and vertex feet.
 
 A mixin of :class:`~covproof.baseline.engine.BaselineEngine`. A platoon
 takes an obstacle that lies over its strip boundary as that side's bound and
@@ -13,7 +13,19 @@ it pass by pass (boundary to obstacle and back, one spacing down each time,
 the same spacing as the coverers'), and returns to its place, while its
 platoon waits. It sets off only on a pass where its whole way keeps a robot
 diameter from every other robot standing (the separation rule), so it
-crosses the coverers' row where there is room. docs/baseline.md, "Cups".
+crosses the coverers' row where there is room.
+
+*Vertex feet.* Below the bottom vertex of an obstacle inside the platoon's
+interval the pass before the split runs just inside the bottom cap, and the
+extra leaders take up the sides only where they are a robot apart; above
+the top the merged pass runs just inside the top cap, and the extra leaders
+leave the sides where they come within a robot. The outline in between was
+followed by nobody, and under a blunt vertex (shallow sides) the straight
+pass stayed a few millimetres short of the footprint's reach. The coverer
+whose lane holds the vertex now leaves that pass there and drives the
+outline round the vertex, from where the sides are a robot apart on one side
+to the same on the other, then back onto its pass. docs/baseline.md, "Cups
+and vertex feet".
 """
 
 from __future__ import annotations
@@ -122,3 +134,37 @@ class Cups:
             self.emit(pl.t, "cup_swept", [slot], obstacle=k, side=side, until=round(t, 6))
             pl = replace(pl, t=t)
         return replace(pl, cups=tuple(left))
+
+    def lane_ways(
+        self, pl: Platoon, y: float, start: np.ndarray, end: np.ndarray
+    ) -> dict[int, np.ndarray]:
+        """Ways (polylines ``start[i] .. end[i]``) of the lanes whose pass goes round a vertex's foot, by lane.
+
+        The pass just inside an inner obstacle's bottom cap (before the split)
+        or top cap (the merged pass): the lane that holds the vertex follows
+        the outline round it between the heights where the sides are a robot
+        apart (``split_h`` / ``merge_h``).
+        """
+        ways: dict[int, np.ndarray] = {}
+        lo, hi = np.minimum(start[:, 0], end[:, 0]), np.maximum(start[:, 0], end[:, 0])
+        for ob in self.obs:
+            if self.entry[ob.index] != "inside":
+                continue
+            k = ob.index
+            if abs(y - (ob.bottom + self.cap)) < 1e-9 and self.split_h[k] > y + EPS:
+                reach, vertex, xv = self.split_h[k], ob.bottom, float(ob.left.xs[0])
+            elif abs(y - (ob.top - self.cap)) < 1e-9 and self.merge_h[k] < y - EPS:
+                reach, vertex, xv = self.merge_h[k], ob.top, float(ob.left.xs[-1])
+            else:
+                continue
+            lane = np.nonzero((lo <= xv) & (xv <= hi))[0]
+            if len(lane) == 0:
+                continue
+            i = int(lane[0])
+            x_l, x_r = float(ob.left.x_at(reach)), float(ob.right.x_at(reach))
+            rim = np.vstack([ob.left.path(reach, vertex), ob.right.path(vertex, reach)[1:]])
+            round_it = np.vstack([[x_l, y], rim, [x_r, y]])
+            if start[i, 0] > end[i, 0]:
+                round_it = round_it[::-1]
+            ways[i] = drop_collinear(np.vstack([start[i], round_it, end[i]]))
+        return ways

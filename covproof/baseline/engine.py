@@ -471,11 +471,20 @@ class BaselineEngine(Motion, Cells, Cups):
 
     def do_pass(self, pl: Platoon, y: float, t: float) -> None:
         start, end = self.lane_ends(pl, y)
-        dur = float(np.abs(end[:, 0] - start[:, 0]).max()) / self.p.v_max
-        self.put(t, np.array(pl.coverers), start)
+        slots = np.array(pl.coverers)
+        ways = self.lane_ways(pl, y, start, end)
+        lengths = np.abs(end[:, 0] - start[:, 0])
+        for i, way in ways.items():
+            lengths[i] = float(np.hypot(*np.diff(way, axis=0).T).sum())
+        dur = float(lengths.max()) / self.p.v_max
+        self.put(t, slots, start)
         if pl.fresh:
             t = self.trace_side(pl, y, t, first=True)
-            self.put(t, np.array(pl.coverers), start)
+            self.put(t, slots, start)
+        for i, way in ways.items():  # round a vertex's foot, at the pass's common timing
+            run = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(way, axis=0).T))))
+            for tk, pt in zip(t + dur * run[1:-1] / run[-1], way[1:-1], strict=True):
+                self.put(float(tk), slots[i : i + 1], pt[None])
         self.clock = t + max(dur, EPS * 10)
         self.put(self.clock, np.array(pl.coverers), end)
         self.clock = self.trace_side(pl, y, self.clock)
