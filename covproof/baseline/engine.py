@@ -189,17 +189,20 @@ class BaselineEngine(Motion, Cells, Cups):
                 continue
             bottom, top = float(inside.bounds[1]), float(inside.bounds[3])
             self.entry[ob.index] = self.entry_side(ob, bottom)
-            low, high = self.split_h[ob.index], self.merge_h[ob.index]
+            high = self.merge_h[ob.index]
             inner = self.entry[ob.index] == "inside"
             # The last pass of two split platoons runs where the sides come within a
             # robot; the pass before a split and the merged pass run just inside the
             # bottom and top caps (by ``cap``, half the gap: no contact), so that their
-            # footprints reach the foot of the vertex between the two sides.
-            if inner and top >= ob.top - EPS and high < top - self.cap:
-                heights |= {high, top - self.cap}
+            # footprints reach the foot of the vertex between the two sides. Also where
+            # the sides are a robot apart within the cap (a flat, slightly tilted bottom
+            # or top edge): a tangent pass there left the edge's far end a few
+            # millimetres out of reach (benchmark field).
+            if inner and top >= ob.top - EPS:
+                heights |= {min(high, top - self.cap), top - self.cap}
             else:
                 heights.add(top)
-            if inner and bottom <= ob.bottom + EPS and low > bottom + self.cap:
+            if inner and bottom <= ob.bottom + EPS:
                 heights.add(bottom + self.cap)
             else:
                 heights.add(bottom)
@@ -315,7 +318,8 @@ class BaselineEngine(Motion, Cells, Cups):
         for side in ("left", "right"):
             stack = getattr(pl, side)
             k, split = stack[-1]
-            if k >= 0 and split and (y > self.merge_h[k] + EPS or y >= self.obs[k].top - EPS):
+            top = self.obs[k].top if k >= 0 else np.inf
+            if k >= 0 and split and (y > self.merge_h[k] + EPS or y >= top - self.cap - EPS):
                 # Above where its sides are a robot apart the two platoons would meet.
                 return self.wait_or_merge(pl, side, k, waiting)
             if k >= 0 and y >= self.obs[k].top - EPS:
