@@ -195,14 +195,15 @@ class BaselineEngine(Motion, Cells, Cups):
             # robot; the pass before a split and the merged pass run just inside the
             # bottom and top caps (by ``cap``, half the gap: no contact), so that their
             # footprints reach the foot of the vertex between the two sides. Also where
-            # the sides are a robot apart within the cap (a flat, slightly tilted bottom
-            # or top edge): a tangent pass there left the edge's far end a few
-            # millimetres out of reach (benchmark field).
-            if inner and top >= ob.top - EPS:
+            # the sides are a robot apart within the cap (a slightly tilted bottom or top
+            # edge): a tangent pass there left the edge's far end a few millimetres out
+            # of reach (benchmark field). A flat edge (a robot wide at the very bottom or
+            # top) is met by a tangent pass, which runs along it.
+            if inner and top >= ob.top - EPS and high < top - EPS:
                 heights |= {min(high, top - self.cap), top - self.cap}
             else:
                 heights.add(top)
-            if inner and bottom <= ob.bottom + EPS:
+            if inner and bottom <= ob.bottom + EPS and self.split_h[ob.index] > bottom + EPS:
                 heights.add(bottom + self.cap)
             else:
                 heights.add(bottom)
@@ -319,7 +320,9 @@ class BaselineEngine(Motion, Cells, Cups):
             stack = getattr(pl, side)
             k, split = stack[-1]
             top = self.obs[k].top if k >= 0 else np.inf
-            if k >= 0 and split and (y > self.merge_h[k] + EPS or y >= top - self.cap - EPS):
+            # (a pass just inside the cap: ``critical``; a flat top: at the top itself)
+            cap = self.cap if k >= 0 and self.merge_h[k] < top - EPS else 0.0
+            if k >= 0 and split and (y > self.merge_h[k] + EPS or y >= top - cap - EPS):
                 # Above where its sides are a robot apart the two platoons would meet.
                 return self.wait_or_merge(pl, side, k, waiting)
             if k >= 0 and y >= self.obs[k].top - EPS:
