@@ -131,3 +131,53 @@ def test_the_separation_rule_sequences_two_robots_whose_ways_cross(in_turn):
         assert closest >= REF.robot_diameter
     else:
         assert closest < REF.robot_diameter
+
+
+def straddling_triangle(params: Params, apex_in: float):
+    """Two strips; a triangle over their boundary whose far side comes back ``apex_in`` into strip 0 below its top."""
+    w = params.width
+    tri = [(w - 1.0, 18.0), (w + 2.0, 21.0), (w - apex_in, 24.0)]
+    return make_layout((0.0, 0.0, 2 * w, 35.0), [tri], name="straddling")
+
+
+@pytest.mark.parametrize("apex_in", [1.2, 2.0])
+def test_the_cup_behind_a_boundary_obstacle_is_swept_and_covered_physically(apex_in):
+    # Strip 0 takes the triangle as its right boundary's bound; above where its
+    # far side comes back inside, the space between that side and the boundary
+    # is open only at the top. Before the cup sweep nobody entered it (PHY
+    # 0.35-0.43 m² on such fields, Figure 6's among them).
+    trace = simulate_baseline(REF, straddling_triangle(REF, apex_in))
+    (cup,) = [e for e in trace.events_of("cup_swept") if e.data["obstacle"] == 0]
+    assert cup.data["until"] > cup.t
+    phy = check_phy(trace)
+    assert phy.verdict == "holds", phy.message
+    assert check_col(trace).verdict == "holds"
+
+
+@pytest.mark.parametrize("name", ["default", "figure6-passable", "figure6-dead-end", "generated-3"])
+def test_the_baseline_covers_named_fields_physically(name):
+    # default: 0.28 m² in the cups beside the obstacle on x = 39.6 and slivers at
+    # hexagon vertices; figure 6: 0.40 and 0.43 m² cups; generated-3: a 3 cm band
+    # under an extra leader held by a second obstacle. All the model's, not Rekleitis et al.'s.
+    trace = simulate_baseline(REF, layout_of(name, REF))
+    phy = check_phy(trace)
+    assert phy.verdict == "holds", phy.message
+
+
+def test_a_boundary_leader_turns_onto_the_obstacle_exactly_where_its_side_crosses_the_boundary():
+    from covproof.baseline import BaselineEngine
+
+    layout = SCENARIOS["default"](REF)
+    engine = BaselineEngine(REF, layout)
+    engine.enter_strip(engine.strips[2])
+    pl = engine.first_platoon(0.0)
+    pl = replace(pl, right=((-1, False), (4, False)))
+    ob = engine.obs[4]
+    path = engine.leader_path(pl, "right", np.array([engine.width, 45.0]), 49.0)
+    # where the obstacle's near (left) side crosses x = W, the path has a vertex on it
+    near = ob.left
+    i = int(np.nonzero(near.xs < engine.width)[0][0])
+    yc = near.ys[i - 1] + (near.ys[i] - near.ys[i - 1]) * (near.xs[i - 1] - engine.width) / (
+        near.xs[i - 1] - near.xs[i]
+    )
+    assert np.min(np.hypot(path[:, 0] - engine.width, path[:, 1] - yc)) < 1e-9
