@@ -20,11 +20,35 @@ from __future__ import annotations
 import shapely
 
 from covproof.baseline import physical_band
-from covproof.coverage import certify_coverage
+from covproof.coverage import DEFAULT_STEPS, certify_coverage
 from covproof.properties.common import make_verdict
 from covproof.properties.cov import coverage_details, violation_witness
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
+
+#: Relative cushion for the certifier's floating-point allowance (it uses 1e-5 r).
+ROUNDING = 1e-4
+
+
+def decided_slack(params) -> float:
+    """Smallest band slack (band minus the robots' gap) for which PHY is decided in the certifier's global pass, m.
+
+    A robot that follows an obstacle face at the gap ``g`` it keeps reaches
+    exactly ``g`` from the face with its footprint, so it reaches past the
+    band's edge (``g`` + slack) by the slack. The certifier's global pass
+    proves coverage with discs of radius ``r (1 - sigma) - e - delta``
+    (sigma its slack, 5 %; e the measured simplification error, at most
+    1 % of r; delta rounding): it certifies the band's edge only if the
+    slack exceeds ``r (sigma + 1 %) + delta`` = 9.0 mm for r = 0.15 m. A
+    smaller slack is decided, if at all, by the later local passes
+    (1.25 % of r + 0.2 %: 2.2 mm) or the tight ones, at several times the
+    cost. Robots move straight between the trace's samples (every bend
+    point is one), so the holds is exact either way; what the slack costs
+    is the zone it hides: points between ``g`` and ``g`` + slack from an
+    obstacle are never asked for (docs/baseline.md, "The PHY band").
+    """
+    first = DEFAULT_STEPS[0]
+    return params.robot_radius * (first.slack + first.eps + ROUNDING)
 
 
 def physical_free_space(trace: Trace) -> shapely.Geometry:

@@ -181,3 +181,34 @@ def test_a_boundary_leader_turns_onto_the_obstacle_exactly_where_its_side_crosse
         near.xs[i - 1] - near.xs[i]
     )
     assert np.min(np.hypot(path[:, 0] - engine.width, path[:, 1] - yc)) < 1e-9
+
+
+def phy_beside_wall(gap: float):
+    """PHY of one robot driving beside a wall with its disc ``gap`` from it (the only free space: 0.28 m wide)."""
+    field = (1.0 - 0.28, 0.0, 1.5, 1.0)
+    wall = [(1.0, 0.0), (1.5, 0.0), (1.5, 1.0), (1.0, 1.0)]
+    p = REF.with_(N=2)
+    trace = make_trace(beside_wall(gap), params=p, field=field, obstacles=[wall])
+    return check_phy(replace(trace, algorithm="rekleitis2004"))
+
+
+def test_the_phy_slack_is_the_smallest_centimetre_the_global_pass_decides():
+    from covproof.properties.physical import decided_slack
+
+    slack = physical_band(REF) - centre_gap(REF)
+    assert decided_slack(REF) == pytest.approx(0.009, abs=1e-4)
+    assert decided_slack(REF) < slack <= decided_slack(REF) + 0.001 + 1e-12
+
+
+def test_the_phy_slack_is_exactly_what_separates_holds_from_violated():
+    slack = physical_band(REF) - centre_gap(REF)
+    # The model's own gap: decided in the global pass, margin its 5 % of r.
+    at_gap = phy_beside_wall(centre_gap(REF))
+    assert at_gap.verdict == "holds" and at_gap.margin == pytest.approx(0.05 * REF.robot_radius)
+    # A robot that keeps up to the slack more than the model's gap still holds (the
+    # zone the band hides), one that keeps a millimetre more than that does not.
+    inside = phy_beside_wall(centre_gap(REF) + slack - 0.003)
+    assert inside.verdict == "holds", inside.message
+    beyond = phy_beside_wall(centre_gap(REF) + slack + 0.001)
+    assert beyond.verdict == "violated", beyond.message
+    assert beyond.witness["distance"] == pytest.approx(REF.robot_radius + 0.001, abs=2e-4)
