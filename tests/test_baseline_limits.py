@@ -8,6 +8,7 @@ side; and the PHY band is the one the model's clearance actually reaches into.
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -212,3 +213,17 @@ def test_the_phy_slack_is_exactly_what_separates_holds_from_violated():
     beyond = phy_beside_wall(centre_gap(REF) + slack + 0.001)
     assert beyond.verdict == "violated", beyond.message
     assert beyond.witness["distance"] == pytest.approx(REF.robot_radius + 0.001, abs=2e-4)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.environ.get("COVPROOF_SLOW"), reason="heavy: set COVPROOF_SLOW=1 to run")
+@pytest.mark.parametrize("name", ["default", "benchmark", "figure6-passable", "nested"])
+def test_the_band_hides_no_hole_a_quarter_of_the_slack_would_show(name, monkeypatch):
+    # The band's 1 cm beyond the gap is never asked for; with a 2.5 mm slack PHY
+    # still holds on these fields, so no hole of the model hides in the zone
+    # (before issue 13's cap passes, the benchmark hid two 4.25 cm from obstacles).
+    import covproof.properties.physical as physical
+
+    monkeypatch.setattr(physical, "physical_band", lambda p: centre_gap(p) + 0.0025)
+    phy = check_phy(simulate_baseline(REF, layout_of(name, REF)))
+    assert phy.verdict == "holds", phy.message
