@@ -258,8 +258,7 @@ class Cells:
         self.put(t0, np.array([slot]), here[None])
         lengths = np.hypot(*np.diff(pts, axis=0).T)
         times = t0 + np.concatenate(([0.0], np.cumsum(lengths))) / self.p.v_max
-        for tk, pt in zip(times[1:], pts[1:], strict=True):
-            self.put(float(tk), np.array([slot]), pt[None])
+        self.put_path(times[1:], slot, pts[1:])
         leaders = [s for s in (pl.left_leader, pl.right_leader) if s >= 0]
         if leaders:  # they wait where they are
             self.put(float(times[-1]), np.array(leaders), self.position(leaders))
@@ -324,6 +323,5 @@ class Cells:
         pts = np.vstack([here, chain.path(hi, lo), chain.path(lo, hi)[1:], here])
         lengths = np.hypot(*np.diff(pts, axis=0).T)
         times = t + np.concatenate(([0.0], np.cumsum(lengths))) / self.p.v_max
-        for tk, pt in zip(times[1:], pts[1:], strict=True):
-            self.put(float(tk), np.array([slot]), pt[None])
+        self.put_path(times[1:], slot, pts[1:])
         return float(times[-1])

@@ -126,8 +126,7 @@ class Cups:
             self.put(pl.t, np.array(members), self.position(members))
             lengths = np.hypot(*np.diff(way, axis=0).T)
             times = pl.t + np.concatenate(([0.0], np.cumsum(lengths))) / self.p.v_max
-            for tk, pt in zip(times[1:], way[1:], strict=True):
-                self.put(float(tk), np.array([slot]), pt[None])
+            self.put_path(times[1:], slot, way[1:])
             t = float(times[-1])
             rest = [s for s in members if s != slot]
             self.put(t, np.array(rest), self.position(rest))

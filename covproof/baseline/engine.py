@@ -34,6 +34,7 @@ from covproof.baseline.cups import Cups
 from covproof.baseline.geometry import CentreObstacle, centre_obstacles, interiors, spans_at
 from covproof.baseline.motion import Motion
 from covproof.baseline.platoon import Platoon
+from covproof.baseline.waypoints import WaypointLog
 from covproof.errors import InputError
 from covproof.layout import Layout
 from covproof.model import plan_strips, slot_to_robot, to_local
@@ -122,7 +123,7 @@ class BaselineEngine(Motion, Cells, Cups):
         self.r = params.robot_radius
         #: How far a pass may cut into an obstacle's top cap (half the gap: no contact).
         self.cap = centre_gap(params) / 2.0
-        self.paths: list[list[tuple[float, float, float]]] = [[] for _ in range(params.N)]
+        self.log = WaypointLog(params.N)
         self.events: list[Event] = []
         self.stuck = False
         self.next_pid = 0
@@ -490,8 +491,7 @@ class BaselineEngine(Motion, Cells, Cups):
             self.put(t, slots, start)
         for i, way in ways.items():  # round a vertex's foot, at the pass's common timing
             run = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(way, axis=0).T))))
-            for tk, pt in zip(t + dur * run[1:-1] / run[-1], way[1:-1], strict=True):
-                self.put(float(tk), slots[i : i + 1], pt[None])
+            self.put_path(t + dur * run[1:-1] / run[-1], slots[i], way[1:-1])
         self.clock = t + max(dur, EPS * 10)
         self.put(self.clock, np.array(pl.coverers), end)
         self.clock = self.trace_side(pl, y, self.clock)

@@ -32,16 +32,18 @@ class Motion:
         world = to_world(
             np.asarray(local, float).reshape(-1, 2), self.strip, self.y_min, self.y_max
         )
-        for s, (x, y) in zip(np.atleast_1d(slots), world, strict=True):
-            path = self.paths[int(self.slot_robot[s])]
-            if path and t <= path[-1][0] + EPS:
-                path[-1] = (path[-1][0], float(x), float(y))
-            else:
-                path.append((float(t), float(x), float(y)))
+        self.log.add(t, self.slot_robot[np.atleast_1d(slots)], world)
+
+    def put_path(self, times: np.ndarray, slot: int, local: np.ndarray) -> None:
+        """Record that the robot in ``slot`` passes the points ``local`` at ``times`` (one array call)."""
+        world = to_world(
+            np.asarray(local, float).reshape(-1, 2), self.strip, self.y_min, self.y_max
+        )
+        self.log.add_path(times, int(self.slot_robot[slot]), world)
 
     def position(self, slots) -> np.ndarray:
         """Current local positions of ``slots`` (their last waypoints)."""
-        world = np.array([self.paths[int(self.slot_robot[s])][-1][1:] for s in slots])
+        world = self.log.last_xy[self.slot_robot[np.asarray(slots, dtype=np.int64)]]
         return to_local(world, self.strip, self.y_min, self.y_max)
 
     def samples(self) -> tuple[np.ndarray, np.ndarray]:
@@ -51,13 +53,14 @@ class Motion:
         clocks that differ by rounding alone would otherwise make samples a
         few nanoseconds apart, whose tiny moves read as bogus speeds.
         """
-        grid = [np.round(np.array([w[0] for w in path]), TIME_DECIMALS) for path in self.paths]
+        paths = self.log.paths()
+        grid = [np.round(t, TIME_DECIMALS) for t, _ in paths]
         times = np.unique(np.concatenate(grid))
         end = times[-1]
         out = np.empty((len(times), self.p.N, 2))
-        for i, path in enumerate(self.paths):  # one interpolation per robot, over all times
+        for i, (_, xy) in enumerate(paths):  # one interpolation per robot, over all times
             t_i = np.concatenate([grid[i], [end + 1.0]])
-            xy = np.array([w[1:] for w in path] + [path[-1][1:]])
+            xy = np.vstack([xy, xy[-1:]])
             # a waypoint that shares its grid time with the one before replaces it
             last = np.concatenate([np.diff(t_i) > 0, [True]])
             t_i, xy = t_i[last], xy[last]
@@ -91,8 +94,7 @@ class Motion:
         dur = float(lengths.max()) / self.p.v_max
         for i, pts in detours.items():
             run = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))))
-            for tk, pt in zip(t + dur * run[1:-1] / max(run[-1], EPS), pts[1:-1], strict=True):
-                self.put(float(tk), slots[i : i + 1], pt[None])
+            self.put_path(t + dur * run[1:-1] / max(run[-1], EPS), slots[i], pts[1:-1])
         return t + dur
 
     def move_in_turn(
@@ -200,8 +202,7 @@ class Motion:
             pts = drop_collinear(self.clear(pts))
             lengths = np.hypot(*np.diff(pts, axis=0).T)
             times = t + np.concatenate(([0.0], np.cumsum(lengths))) / self.p.v_max
-            for tk, pt in zip(times[1:], pts[1:], strict=True):
-                self.put(float(tk), np.array([slot]), pt[None])
+            self.put_path(times[1:], slot, pts[1:])
             end = max(end, float(times[-1]))
         return end
 
@@ -364,7 +365,7 @@ class Motion:
         strip's boundaries and in onto them.
         """
         n = self.p.N
-        here_world = np.array([path[-1][1:] for path in self.paths])
+        here_world = self.log.last_xy.copy()
         # Roles by position, not by slot: after a closed cell the strip's
         # boundary leaders may be robots that started as coverers.
         lead = [int(self.slot_robot[s]) for s in self.end_leaders]
