@@ -172,6 +172,8 @@ class BaselineEngine(Motion, Cells, Cups):
         ]
         self.obs: tuple[CentreObstacle, ...] = centre_obstacles(local, self.r + centre_gap(self.p))
         self.inner = interiors(self.obs)
+        self.obs_polygons = np.array([ob.polygon for ob in self.obs], dtype=object)
+        shapely.prepare(self.obs_polygons)
         d = self.p.robot_diameter
         self.split_h = {ob.index: ob.split_height(d) for ob in self.obs}
         self.merge_h = {ob.index: ob.merge_height(d) for ob in self.obs}

@@ -189,17 +189,22 @@ class Motion:
 
     def move_leaders(self, pl: Platoon, t: float, y: float) -> float:
         """Leaders to their new height ``y + lead`` along their bound; return the arrival time."""
-        end = t
+        slots, raw = [], []
         for slot, side in ((pl.left_leader, "left"), (pl.right_leader, "right")):
             if slot < 0:
                 continue
             k, split = getattr(pl, side)[-1]
             here = self.position([slot])[0]
             if k >= 0 and split:
-                pts = self.side_path(k, side, here, y + self.lead)
+                raw.append(self.side_path(k, side, here, y + self.lead))
             else:
-                pts = self.leader_path(pl, side, here, y + self.lead)
-            pts = drop_collinear(self.clear(pts))
+                raw.append(self.leader_path(pl, side, here, y + self.lead))
+            slots.append(slot)
+        end = t
+        if not slots:
+            return end
+        for slot, pts in zip(slots, self.clear_all(raw), strict=True):
+            pts = drop_collinear(pts)
             lengths = np.hypot(*np.diff(pts, axis=0).T)
             times = t + np.concatenate(([0.0], np.cumsum(lengths))) / self.p.v_max
             self.put_path(times[1:], slot, pts[1:])
@@ -251,22 +256,41 @@ class Motion:
         An end point inside a centre obstacle (a leader's target next to a
         neighbouring obstacle) first moves to the nearest point of its outline.
         """
-        path = path.copy()
-        end = shapely.Point(path[-1])
-        for ob in self.obs:
-            if ob.polygon.contains(end):
-                ring = ob.polygon.exterior
-                end = ring.interpolate(ring.project(end))
-                path[-1] = (end.x, end.y)
-        blocked = is_blocked(self.inner, path[:-1], path[1:])
-        if not blocked.any():
-            return path
-        out = [path[:1]]
-        for i in range(len(path) - 1):
-            out.append(
-                detour(self.obs, path[i], path[i + 1])[1:] if blocked[i] else path[i + 1 : i + 2]
-            )
-        return np.vstack(out)
+        return self.clear_all([path])[0]
+
+    def clear_all(self, paths: list[np.ndarray]) -> list[np.ndarray]:
+        """:meth:`clear` for several polylines: one containment and one crossing test for all."""
+        paths = [path.copy() for path in paths]
+        if not self.obs:
+            return paths
+        ends = np.array([path[-1] for path in paths])
+        inside = shapely.contains_xy(self.obs_polygons[:, None], ends[:, 0], ends[:, 1])
+        for j in np.nonzero(inside.any(axis=0))[
+            0
+        ]:  # rare: the planner's own order, obstacle by obstacle
+            end = shapely.Point(paths[j][-1])
+            for ob in self.obs:
+                if ob.polygon.contains(end):
+                    ring = ob.polygon.exterior
+                    end = ring.interpolate(ring.project(end))
+                    paths[j][-1] = (end.x, end.y)
+        a = np.vstack([path[:-1] for path in paths])
+        b = np.vstack([path[1:] for path in paths])
+        blocked = np.split(
+            is_blocked(self.inner, a, b), np.cumsum([len(p) - 1 for p in paths])[:-1]
+        )
+        out = []
+        for path, cut in zip(paths, blocked, strict=True):
+            if not cut.any():
+                out.append(path)
+                continue
+            pieces = [path[:1]]
+            for i in range(len(path) - 1):
+                pieces.append(
+                    detour(self.obs, path[i], path[i + 1])[1:] if cut[i] else path[i + 1 : i + 2]
+                )
+            out.append(np.vstack(pieces))
+        return out
 
     def closing_height(
         self, pl: Platoon, side: str, y0: float = 0.0, split_only: bool = False
