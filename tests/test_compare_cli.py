@@ -97,6 +97,31 @@ def test_the_comparison_evaluator_returns_spd_with_the_paper_verdicts():
     assert verdicts["SPD"].verdict == "holds" and verdicts["SPD"].margin > 0
 
 
+def test_a_replay_under_the_comparison_evaluator_simulates_the_paper_run_once(monkeypatch):
+    import covproof.model as model
+    from covproof.campaign.output import replay
+
+    calls = []
+    real = model.simulate
+    monkeypatch.setattr(model, "simulate", lambda p, lay: calls.append(1) or real(p, lay))
+    layout = make_layout((0.0, 0.0, REF.width, 12.0), [], name="free")
+    evaluator = ComparisonEvaluator(("COV", "SPD"))
+    trace, verdicts = replay(REF, layout, evaluator)
+    assert len(calls) == 1 and trace is not None
+    assert [v.verdict for v in verdicts] == [v.verdict for v in evaluator(REF, layout)]
+
+
+def test_compare_shows_the_coverage_curve_cov_computed():
+    from covproof.campaign import compare_field
+
+    layout = make_layout((0.0, 0.0, REF.width, 12.0), [], name="free")
+    cmp = compare_field(REF, layout)
+    for run_ in cmp.runs:
+        cov = next(v for v in run_.verdicts if v.code == "COV")
+        assert run_.coverage_curve == cov.details["coverage_over_time"]
+        assert len(run_.coverage_curve) > 10 and run_.coverage_curve[-1][1] == 1.0
+
+
 def test_check_property_rejects_an_unknown_code(capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = run(["check", "--property", "XYZ", "--no-bounds"], capsys)
     assert code == 2 and "--property" in err and "XYZ" in err

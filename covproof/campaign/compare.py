@@ -142,7 +142,7 @@ class Comparison:
 
 def summarize_run(label: str, trace: Trace) -> RunSummary:
     """Measure one run and check the properties that apply to its algorithm."""
-    from covproof.coverage import coverage_over_time, first_sensed, grid_points
+    from covproof.coverage import first_sensed, grid_points
     from covproof.properties import APPLIES, DEFAULT_CODES, check_all
 
     codes = tuple(c for c in DEFAULT_CODES if trace.algorithm in APPLIES[c])
@@ -156,7 +156,9 @@ def summarize_run(label: str, trace: Trace) -> RunSummary:
     per_robot = lengths.sum(axis=0)
     energy = per_robot + trace.params.robot_radius * turning(steps, lengths)
     ends = trace.events_of("finish")
-    curve = coverage_over_time(trace.positions, trace.times, free, trace.params.s_t, n_times=60)
+    # COV's own curve (verify shows the same one): computing it again cost a second pass.
+    cov = next((v for v in verdicts if v.code == "COV"), None)
+    curve = (cov.details or {}).get("coverage_over_time", []) if cov is not None else []
     return RunSummary(
         label,
         trace,
@@ -211,11 +213,20 @@ class ComparisonEvaluator:
     codes: tuple[str, ...] = CODES
 
     def __call__(self, params: Params, layout: Layout) -> tuple[Verdict, ...]:
-        from covproof.baseline import simulate_baseline
         from covproof.model import simulate
+
+        return self.judge(simulate(params, layout))
+
+    def judge(self, trace: Trace) -> tuple[Verdict, ...]:
+        """The verdicts of one paper run (:meth:`__call__` without the simulation).
+
+        A replay that has the paper's trace already judges it here instead of
+        simulating it a second time.
+        """
+        from covproof.baseline import simulate_baseline
         from covproof.properties import check_all, check_cov, judge_spd
 
-        trace = simulate(params, layout)
+        params, layout = trace.params, trace.layout
         # PRM always, as evaluate_layout does: its run items decide inside/outside.
         own = tuple(dict.fromkeys((*(c for c in self.codes if c != "SPD"), "PRM")))
         verdicts = list(check_all(trace, codes=own)) if own else []

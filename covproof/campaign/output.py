@@ -214,7 +214,8 @@ def replay(params: Params, layout: Layout, evaluator: Any) -> tuple[Any, tuple[V
     if isinstance(evaluator, ComparisonEvaluator):  # SPD: the paper's run is the trace to show
         from covproof.model import simulate
 
-        return simulate(params, layout), tuple(evaluator(params, layout))
+        trace = simulate(params, layout)  # once: the evaluator judges this trace
+        return trace, tuple(evaluator.judge(trace))
     return None, tuple(evaluator(params, layout))
 
 
