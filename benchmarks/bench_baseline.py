@@ -24,15 +24,19 @@ from covproof.params import Params
 from covproof.trace import Trace
 
 
-def best(run: Callable[[], Trace], repeat: int) -> tuple[float, Trace]:
-    """Best wall time of ``repeat`` runs, and the last trace."""
-    times, trace = [], None
+def best(run: Callable[[], Trace], repeat: int) -> tuple[float, float, Trace]:
+    """Best wall time and best CPU time of ``repeat`` runs, and the last trace.
+
+    The CPU time (this process only) is the steadier number on a shared machine.
+    """
+    walls, cpus, trace = [], [], None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         trace = run()
-        times.append(time.perf_counter() - t0)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     assert trace is not None
-    return min(times), trace
+    return min(walls), min(cpus), trace
 
 
 def main() -> None:
@@ -45,14 +49,15 @@ def main() -> None:
         "figure4": figure4(params),
         "default": default_layout(params),
     }
-    print("| scenario | algorithm | wall s | samples | simulated s | sim s / wall s |")
-    print("|---|---|---|---|---|---|")
+    print("| scenario | algorithm | wall s | CPU s | samples | simulated s | sim s / wall s |")
+    print("|---|---|---|---|---|---|---|")
     for name, layout in scenarios.items():
         for label, fn in (("paper", simulate), ("rekleitis2004", simulate_baseline)):
-            secs, trace = best(lambda fn=fn, lay=layout: fn(params, lay), args.repeat)
+            secs, cpu, trace = best(lambda fn=fn, lay=layout: fn(params, lay), args.repeat)
             sim = float(trace.times[-1])
             print(
-                f"| {name} | {label} | {secs:.3f} | {len(trace.times)} | {sim:.0f} | {sim / secs:.0f} |"
+                f"| {name} | {label} | {secs:.3f} | {cpu:.3f} | {len(trace.times)} | {sim:.0f} "
+                f"| {sim / secs:.0f} |"
             )
 
 
