@@ -227,3 +227,23 @@ def test_the_band_hides_no_hole_a_quarter_of_the_slack_would_show(name, monkeypa
     monkeypatch.setattr(physical, "physical_band", lambda p: centre_gap(p) + 0.0025)
     phy = check_phy(simulate_baseline(REF, layout_of(name, REF)))
     assert phy.verdict == "holds", phy.message
+
+
+def test_a_lone_coverer_leader_goes_on_tracing_its_obstacle_after_a_merge_at_another():
+    # Generated field (hypothesis seed 1, N = 10): a small obstacle splits a
+    # sub-platoon into one coverer per side; the right one's platoon then merges
+    # past the first obstacle. The merge reset its tracing, and the small
+    # obstacle's right face was followed only by the pass ends (4.9e-3 m² bare).
+    first = [(4.6228166761439535, 8.32260195915944), (5.721500482466222, 9.408512617243131)]
+    first.append((5.5452520940499, 9.561723003854924))
+    small = [
+        (1.5069466190850456, 9.580712515210879),
+        (1.5963952385708895, 10.040885769809778),
+        (1.1930533809149546, 10.11928748478912),
+        (1.1036047614291107, 9.659114230190221),
+    ]
+    trace = simulate_baseline(REF, make_layout((0.0, 0.0, 13.2, 50.0), [first, small], name="g"))
+    assert len([e for e in trace.events_of("made_leader") if e.data.get("also_coverer")]) == 2
+    phy = check_phy(trace)
+    assert phy.verdict == "holds", phy.message
+    assert check_col(trace).verdict == "holds"

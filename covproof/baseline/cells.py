@@ -291,6 +291,10 @@ class Cells:
             # turn (straight together, their ways would cross above the top).
             fresh=True,
             cups=(*lp.cups, *rp.cups),
+            # A lone coverer-leader that traced an outer bound goes on tracing it (its
+            # coverer is still the outermost): reset, that obstacle's face was followed
+            # only by the pass ends (a generated field: 4.9e-3 m² bare).
+            tracer=-1 if lp.tracer < 0 else (1 if rp.tracer > 0 else 0),
         )
         self.emit(t, "rejoin", [s for s in (lp.right_leader, rp.left_leader) if s >= 0], obstacle=k)
         return merged
