@@ -85,8 +85,8 @@ def table_rows(cmp) -> tuple[list[str], list[list[str]], list[str]]:
     if "violated" in (base.get("COL"), base.get("PHY")):
         notes.append(
             "Baseline COL/PHY findings can be the baseline model's own limits (free space narrower "
-            "than a robot between an obstacle and the field edge, a small obstacle that leaves one "
-            "coverer on each side, lanes narrower than a robot), not Rekleitis et al.'s "
+            "than a robot between an obstacle and the field edge, lanes narrower than a robot), not "
+            "Rekleitis et al.'s "
             "(docs/baseline.md, 'Limits of the baseline model')."
         )
     notes += [f"SPD ({cmp.runs[k].label}): {v.verdict}: {v.message}" for k, v in enumerate(cmp.spd)]
