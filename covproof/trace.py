@@ -51,6 +51,7 @@ EVENT_KINDS: dict[str, str] = {
     "transition_end": "the next strip starts; strip; heading (+1 or -1)",
     "finish": "the last strip is done; the run ends normally",
     "cell_closed": "baseline only: a platoon's cell closed against an obstacle; robots = its members, who join the platoon on the obstacle's other side; obstacle; height (m, strip frame)",
+    "cup_swept": "baseline only: a boundary leader swept the cup behind a boundary obstacle while its platoon waited; robots = [leader]; obstacle; side; until (s, when it is back)",
     "time_limit": "the simulated-time limit was reached: something is stuck; limit (s)",
     "mode": "a robot's role or mode changed (covproof.model.modes); robots = [i]; role; mode; subgroup = [a, b]; condition, side, obstacle when wall-following",
     "stuck": "the group made no progress for a while (engine's stall window, 20 d / v and at least 60 s) or a leader exceeded the projection limit; the run ends; robots; reason",
