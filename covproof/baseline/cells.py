@@ -185,6 +185,7 @@ class Cells:
             right=((k, True),),
             fresh=True,
             tracer=1 if lone_l >= 0 else min(pl.tracer, 0),
+            cups=tuple(c for c in pl.cups if c[1] == "left"),
         )
         rp = replace(
             pl,
@@ -194,6 +195,7 @@ class Cells:
             left=((k, True),),
             fresh=True,
             tracer=-1 if lone_r >= 0 else max(pl.tracer, 0),
+            cups=tuple(c for c in pl.cups if c[1] == "right"),
         )
         made = [max(new_l, lone_l), max(new_r, lone_r)]
         group = sorted(int(self.slot_robot[s]) for s in self.members(pl))
@@ -256,8 +258,7 @@ class Cells:
         self.put(t0, np.array([slot]), here[None])
         lengths = np.hypot(*np.diff(pts, axis=0).T)
         times = t0 + np.concatenate(([0.0], np.cumsum(lengths))) / self.p.v_max
-        for tk, pt in zip(times[1:], pts[1:], strict=True):
-            self.put(float(tk), np.array([slot]), pt[None])
+        self.put_path(times[1:], slot, pts[1:])
         leaders = [s for s in (pl.left_leader, pl.right_leader) if s >= 0]
         if leaders:  # they wait where they are
             self.put(float(times[-1]), np.array(leaders), self.position(leaders))
@@ -289,6 +290,11 @@ class Cells:
             # The two extra leaders, now coverers, relocate to their lanes in
             # turn (straight together, their ways would cross above the top).
             fresh=True,
+            cups=(*lp.cups, *rp.cups),
+            # A lone coverer-leader that traced an outer bound goes on tracing it (its
+            # coverer is still the outermost): reset, that obstacle's face was followed
+            # only by the pass ends (a generated field: 4.9e-3 m² bare).
+            tracer=-1 if lp.tracer < 0 else (1 if rp.tracer > 0 else 0),
         )
         self.emit(t, "rejoin", [s for s in (lp.right_leader, rp.left_leader) if s >= 0], obstacle=k)
         return merged
@@ -321,6 +327,5 @@ class Cells:
         pts = np.vstack([here, chain.path(hi, lo), chain.path(lo, hi)[1:], here])
         lengths = np.hypot(*np.diff(pts, axis=0).T)
         times = t + np.concatenate(([0.0], np.cumsum(lengths))) / self.p.v_max
-        for tk, pt in zip(times[1:], pts[1:], strict=True):
-            self.put(float(tk), np.array([slot]), pt[None])
+        self.put_path(times[1:], slot, pts[1:])
         return float(times[-1])

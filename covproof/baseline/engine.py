@@ -30,9 +30,11 @@ import numpy as np
 import shapely
 
 from covproof.baseline.cells import Cells
+from covproof.baseline.cups import Cups
 from covproof.baseline.geometry import CentreObstacle, centre_obstacles, interiors, spans_at
 from covproof.baseline.motion import Motion
 from covproof.baseline.platoon import Platoon
+from covproof.baseline.waypoints import WaypointLog
 from covproof.errors import InputError
 from covproof.layout import Layout
 from covproof.model import plan_strips, slot_to_robot, to_local
@@ -48,6 +50,8 @@ OVERLAP_SPACING = 0.9
 LEAD_DIAMETERS = 2.0
 #: Heights closer than this count as equal (m).
 EPS = 1e-9
+#: Height step of the search for the last pass under a held-up extra leader (m).
+MIN_STEP = 0.02
 #: How much wider PHY's obstacle band is than the gap the robots keep (m):
 #: the margin by which the footprints reach past the band's edge.
 BAND_SLACK = 0.01
@@ -99,7 +103,7 @@ def simulate_baseline(params: Params, layout: Layout) -> Trace:
     return BaselineEngine(params, layout).run()
 
 
-class BaselineEngine(Motion, Cells):
+class BaselineEngine(Motion, Cells, Cups):
     """One run of the baseline. Call :meth:`run` once."""
 
     def __init__(self, params: Params, layout: Layout) -> None:
@@ -119,7 +123,7 @@ class BaselineEngine(Motion, Cells):
         self.r = params.robot_radius
         #: How far a pass may cut into an obstacle's top cap (half the gap: no contact).
         self.cap = centre_gap(params) / 2.0
-        self.paths: list[list[tuple[float, float, float]]] = [[] for _ in range(params.N)]
+        self.log = WaypointLog(params.N)
         self.events: list[Event] = []
         self.stuck = False
         self.next_pid = 0
@@ -168,6 +172,8 @@ class BaselineEngine(Motion, Cells):
         ]
         self.obs: tuple[CentreObstacle, ...] = centre_obstacles(local, self.r + centre_gap(self.p))
         self.inner = interiors(self.obs)
+        self.obs_polygons = np.array([ob.polygon for ob in self.obs], dtype=object)
+        shapely.prepare(self.obs_polygons)
         d = self.p.robot_diameter
         self.split_h = {ob.index: ob.split_height(d) for ob in self.obs}
         self.merge_h = {ob.index: ob.merge_height(d) for ob in self.obs}
@@ -186,17 +192,21 @@ class BaselineEngine(Motion, Cells):
                 continue
             bottom, top = float(inside.bounds[1]), float(inside.bounds[3])
             self.entry[ob.index] = self.entry_side(ob, bottom)
-            low, high = self.split_h[ob.index], self.merge_h[ob.index]
+            high = self.merge_h[ob.index]
             inner = self.entry[ob.index] == "inside"
             # The last pass of two split platoons runs where the sides come within a
             # robot; the pass before a split and the merged pass run just inside the
             # bottom and top caps (by ``cap``, half the gap: no contact), so that their
-            # footprints reach the foot of the vertex between the two sides.
-            if inner and top >= ob.top - EPS and high < top - self.cap:
-                heights |= {high, top - self.cap}
+            # footprints reach the foot of the vertex between the two sides. Also where
+            # the sides are a robot apart within the cap (a slightly tilted bottom or top
+            # edge): a tangent pass there left the edge's far end a few millimetres out
+            # of reach (benchmark field). A flat edge (a robot wide at the very bottom or
+            # top) is met by a tangent pass, which runs along it.
+            if inner and top >= ob.top - EPS and high < top - EPS:
+                heights |= {min(high, top - self.cap), top - self.cap}
             else:
                 heights.add(top)
-            if inner and bottom <= ob.bottom + EPS and low > bottom + self.cap:
+            if inner and bottom <= ob.bottom + EPS and self.split_h[ob.index] > bottom + EPS:
                 heights.add(bottom + self.cap)
             else:
                 heights.add(bottom)
@@ -299,18 +309,29 @@ class BaselineEngine(Motion, Cells):
     def advance(self, pl: Platoon, waiting: list[Platoon]) -> list[Platoon]:
         """One pass of a platoon (or its split, merge or end); the platoons to continue with."""
         pl = self.take_joiners(pl)
-        if pl.y >= self.length - EPS:
+        at_end = pl.y >= self.length - EPS
+        if pl.cups:
+            swept = self.sweep_cups(pl, force=at_end)
+            if at_end:  # once more, so that the strip's end time is after the sweep
+                return [swept]
+            pl = swept
+        if at_end:
             return []
         y = self.next_height(pl.y)
         # Bounds that end here: an obstacle the platoon split at means waiting for its sibling.
         for side in ("left", "right"):
             stack = getattr(pl, side)
             k, split = stack[-1]
-            if k >= 0 and split and (y > self.merge_h[k] + EPS or y >= self.obs[k].top - EPS):
+            top = self.obs[k].top if k >= 0 else np.inf
+            # (a pass just inside the cap: ``critical``; a flat top: at the top itself)
+            cap = self.cap if k >= 0 and self.merge_h[k] < top - EPS else 0.0
+            if k >= 0 and split and (y > self.merge_h[k] + EPS or y >= top - cap - EPS):
                 # Above where its sides are a robot apart the two platoons would meet.
                 return self.wait_or_merge(pl, side, k, waiting)
             if k >= 0 and y >= self.obs[k].top - EPS:
                 pl = replace(pl, **{side: stack[:-1]})
+                if stack[-2][0] < 0:  # a cup opens only against the strip boundary
+                    pl = self.note_cup(pl, k, side)
         pl, more = self.meet_obstacles(pl, y)
         if self.stuck:
             return []
@@ -340,8 +361,25 @@ class BaselineEngine(Motion, Cells):
             return self.leave_cell(pl, y, waiting)
         blocked = self.leader_in_the_way(pl, y, a, b)
         if blocked is not None:
+            # The cell ends under the held leader, but first with the highest pass the
+            # separation rule allows: ending it one spacing lower left a band taller than
+            # a footprint between its last pass and the merged one (a PHY hole).
+            last = self.last_clear_height(pl, y)
+            if last is not None:
+                return [self.pass_at(pl, last)]
             return self.wait_or_merge(pl, *blocked, waiting)
         return [self.pass_at(pl, y)]
+
+    def last_clear_height(self, pl: Platoon, y: float) -> float | None:
+        """Highest height between the last pass and ``y`` whose pass keeps a robot from a held leader.
+
+        ``None`` when there is none at least ``MIN_STEP`` above the last pass.
+        """
+        for h in np.arange(y - MIN_STEP, pl.y + MIN_STEP - EPS, -MIN_STEP):
+            a, b = self.interval(pl, float(h))
+            if b - a > EPS and self.leader_in_the_way(pl, float(h), a, b) is None:
+                return float(h)
+        return None
 
     def next_height(self, y: float) -> float:
         """The next pass height: one spacing on, but never past a critical height or the strip end."""
@@ -443,11 +481,19 @@ class BaselineEngine(Motion, Cells):
 
     def do_pass(self, pl: Platoon, y: float, t: float) -> None:
         start, end = self.lane_ends(pl, y)
-        dur = float(np.abs(end[:, 0] - start[:, 0]).max()) / self.p.v_max
-        self.put(t, np.array(pl.coverers), start)
+        slots = np.array(pl.coverers)
+        ways = self.lane_ways(pl, y, start, end)
+        lengths = np.abs(end[:, 0] - start[:, 0])
+        for i, way in ways.items():
+            lengths[i] = float(np.hypot(*np.diff(way, axis=0).T).sum())
+        dur = float(lengths.max()) / self.p.v_max
+        self.put(t, slots, start)
         if pl.fresh:
             t = self.trace_side(pl, y, t, first=True)
-            self.put(t, np.array(pl.coverers), start)
+            self.put(t, slots, start)
+        for i, way in ways.items():  # round a vertex's foot, at the pass's common timing
+            run = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(way, axis=0).T))))
+            self.put_path(t + dur * run[1:-1] / run[-1], slots[i], way[1:-1])
         self.clock = t + max(dur, EPS * 10)
         self.put(self.clock, np.array(pl.coverers), end)
         self.clock = self.trace_side(pl, y, self.clock)

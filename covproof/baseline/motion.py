@@ -32,16 +32,18 @@ class Motion:
         world = to_world(
             np.asarray(local, float).reshape(-1, 2), self.strip, self.y_min, self.y_max
         )
-        for s, (x, y) in zip(np.atleast_1d(slots), world, strict=True):
-            path = self.paths[int(self.slot_robot[s])]
-            if path and t <= path[-1][0] + EPS:
-                path[-1] = (path[-1][0], float(x), float(y))
-            else:
-                path.append((float(t), float(x), float(y)))
+        self.log.add(t, self.slot_robot[np.atleast_1d(slots)], world)
+
+    def put_path(self, times: np.ndarray, slot: int, local: np.ndarray) -> None:
+        """Record that the robot in ``slot`` passes the points ``local`` at ``times`` (one array call)."""
+        world = to_world(
+            np.asarray(local, float).reshape(-1, 2), self.strip, self.y_min, self.y_max
+        )
+        self.log.add_path(times, int(self.slot_robot[slot]), world)
 
     def position(self, slots) -> np.ndarray:
         """Current local positions of ``slots`` (their last waypoints)."""
-        world = np.array([self.paths[int(self.slot_robot[s])][-1][1:] for s in slots])
+        world = self.log.last_xy[self.slot_robot[np.asarray(slots, dtype=np.int64)]]
         return to_local(world, self.strip, self.y_min, self.y_max)
 
     def samples(self) -> tuple[np.ndarray, np.ndarray]:
@@ -51,13 +53,14 @@ class Motion:
         clocks that differ by rounding alone would otherwise make samples a
         few nanoseconds apart, whose tiny moves read as bogus speeds.
         """
-        grid = [np.round(np.array([w[0] for w in path]), TIME_DECIMALS) for path in self.paths]
+        paths = self.log.paths()
+        grid = [np.round(t, TIME_DECIMALS) for t, _ in paths]
         times = np.unique(np.concatenate(grid))
         end = times[-1]
         out = np.empty((len(times), self.p.N, 2))
-        for i, path in enumerate(self.paths):  # one interpolation per robot, over all times
+        for i, (_, xy) in enumerate(paths):  # one interpolation per robot, over all times
             t_i = np.concatenate([grid[i], [end + 1.0]])
-            xy = np.array([w[1:] for w in path] + [path[-1][1:]])
+            xy = np.vstack([xy, xy[-1:]])
             # a waypoint that shares its grid time with the one before replaces it
             last = np.concatenate([np.diff(t_i) > 0, [True]])
             t_i, xy = t_i[last], xy[last]
@@ -91,8 +94,7 @@ class Motion:
         dur = float(lengths.max()) / self.p.v_max
         for i, pts in detours.items():
             run = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))))
-            for tk, pt in zip(t + dur * run[1:-1] / max(run[-1], EPS), pts[1:-1], strict=True):
-                self.put(float(tk), slots[i : i + 1], pt[None])
+            self.put_path(t + dur * run[1:-1] / max(run[-1], EPS), slots[i], pts[1:-1])
         return t + dur
 
     def move_in_turn(
@@ -187,21 +189,25 @@ class Motion:
 
     def move_leaders(self, pl: Platoon, t: float, y: float) -> float:
         """Leaders to their new height ``y + lead`` along their bound; return the arrival time."""
-        end = t
+        slots, raw = [], []
         for slot, side in ((pl.left_leader, "left"), (pl.right_leader, "right")):
             if slot < 0:
                 continue
             k, split = getattr(pl, side)[-1]
             here = self.position([slot])[0]
             if k >= 0 and split:
-                pts = self.side_path(k, side, here, y + self.lead)
+                raw.append(self.side_path(k, side, here, y + self.lead))
             else:
-                pts = self.leader_path(pl, side, here, y + self.lead)
-            pts = drop_collinear(self.clear(pts))
+                raw.append(self.leader_path(pl, side, here, y + self.lead))
+            slots.append(slot)
+        end = t
+        if not slots:
+            return end
+        for slot, pts in zip(slots, self.clear_all(raw), strict=True):
+            pts = drop_collinear(pts)
             lengths = np.hypot(*np.diff(pts, axis=0).T)
             times = t + np.concatenate(([0.0], np.cumsum(lengths))) / self.p.v_max
-            for tk, pt in zip(times[1:], pts[1:], strict=True):
-                self.put(float(tk), np.array([slot]), pt[None])
+            self.put_path(times[1:], slot, pts[1:])
             end = max(end, float(times[-1]))
         return end
 
@@ -250,22 +256,41 @@ class Motion:
         An end point inside a centre obstacle (a leader's target next to a
         neighbouring obstacle) first moves to the nearest point of its outline.
         """
-        path = path.copy()
-        end = shapely.Point(path[-1])
-        for ob in self.obs:
-            if ob.polygon.contains(end):
-                ring = ob.polygon.exterior
-                end = ring.interpolate(ring.project(end))
-                path[-1] = (end.x, end.y)
-        blocked = is_blocked(self.inner, path[:-1], path[1:])
-        if not blocked.any():
-            return path
-        out = [path[:1]]
-        for i in range(len(path) - 1):
-            out.append(
-                detour(self.obs, path[i], path[i + 1])[1:] if blocked[i] else path[i + 1 : i + 2]
-            )
-        return np.vstack(out)
+        return self.clear_all([path])[0]
+
+    def clear_all(self, paths: list[np.ndarray]) -> list[np.ndarray]:
+        """:meth:`clear` for several polylines: one containment and one crossing test for all."""
+        paths = [path.copy() for path in paths]
+        if not self.obs:
+            return paths
+        ends = np.array([path[-1] for path in paths])
+        inside = shapely.contains_xy(self.obs_polygons[:, None], ends[:, 0], ends[:, 1])
+        for j in np.nonzero(inside.any(axis=0))[
+            0
+        ]:  # rare: the planner's own order, obstacle by obstacle
+            end = shapely.Point(paths[j][-1])
+            for ob in self.obs:
+                if ob.polygon.contains(end):
+                    ring = ob.polygon.exterior
+                    end = ring.interpolate(ring.project(end))
+                    paths[j][-1] = (end.x, end.y)
+        a = np.vstack([path[:-1] for path in paths])
+        b = np.vstack([path[1:] for path in paths])
+        blocked = np.split(
+            is_blocked(self.inner, a, b), np.cumsum([len(p) - 1 for p in paths])[:-1]
+        )
+        out = []
+        for path, cut in zip(paths, blocked, strict=True):
+            if not cut.any():
+                out.append(path)
+                continue
+            pieces = [path[:1]]
+            for i in range(len(path) - 1):
+                pieces.append(
+                    detour(self.obs, path[i], path[i + 1])[1:] if cut[i] else path[i + 1 : i + 2]
+                )
+            out.append(np.vstack(pieces))
+        return out
 
     def closing_height(
         self, pl: Platoon, side: str, y0: float = 0.0, split_only: bool = False
@@ -322,6 +347,16 @@ class Motion:
                 f[cross] - f[cross + 1]
             )
             cand += [yc, yc - RAMP, yc + RAMP]
+            # Where the near side (the one it is pushed onto) crosses the boundary, the
+            # leader turns onto it exactly there: cutting that corner left the
+            # footprint short of the obstacle's face (a PHY hole under a sloping face).
+            near = ob.right if side == "left" else ob.left
+            g = near.xs - x_bound
+            cross = np.nonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)[0]
+            cand.append(
+                near.ys[cross]
+                + (near.ys[cross + 1] - near.ys[cross]) * g[cross] / (g[cross] - g[cross + 1])
+            )
         e = np.concatenate(cand)
         ys = np.unique(np.concatenate([[here[1], h], e[(e > here[1]) & (e < h)]]))
         xs = np.full(len(ys), x_bound)
@@ -354,7 +389,7 @@ class Motion:
         strip's boundaries and in onto them.
         """
         n = self.p.N
-        here_world = np.array([path[-1][1:] for path in self.paths])
+        here_world = self.log.last_xy.copy()
         # Roles by position, not by slot: after a closed cell the strip's
         # boundary leaders may be robots that started as coverers.
         lead = [int(self.slot_robot[s]) for s in self.end_leaders]
