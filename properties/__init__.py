@@ -107,8 +107,17 @@ def check_all(trace: Trace, codes: tuple[str, ...] = DEFAULT_CODES) -> tuple[Ver
         raise ValueError(
             f"unknown property code(s): {', '.join(sorted(unknown))}; known: {', '.join(CODES)}"
         )
+    verdicts: dict[str, Verdict] = {}
+    for code in CODES:
+        if code not in codes:
+            continue
+        if code == "SPD" and "COV" in verdicts and trace.algorithm in APPLIES["SPD"]:
+            # SPD needs COV's verdict: reuse it rather than certify coverage twice.
+            verdicts[code] = check_spd(trace, cov=verdicts["COV"])
+        else:
+            verdicts[code] = check_one(trace, code)
     # A violated verdict's witness tells what the robots it names were doing.
-    return tuple(attach_story(trace, check_one(trace, c)) for c in CODES if c in codes)
+    return tuple(attach_story(trace, v) for v in verdicts.values())
 
 
 def check_one(trace: Trace, code: str) -> Verdict:

@@ -69,8 +69,12 @@ def judge_spd(paper: Trace, paper_cov: Verdict, baseline: Trace) -> Verdict:
     return make_verdict("SPD", "violated", margin, witness, msg)
 
 
-def check_spd(trace: Trace) -> Verdict:
-    """SPD on one trace: simulate the other run (the baseline) on the same field and compare."""
+def check_spd(trace: Trace, cov: Verdict | None = None) -> Verdict:
+    """SPD on one trace: simulate the other run (the baseline) on the same field and compare.
+
+    ``cov`` is the trace's COV verdict if the caller has it already;
+    otherwise it is certified here.
+    """
     if trace.algorithm != "paper":
         return not_applicable(
             "SPD", trace, "SPD is the paper's claim about its own algorithm against this baseline"
@@ -79,7 +83,9 @@ def check_spd(trace: Trace) -> Verdict:
     from covproof.properties.cov import check_cov
 
     baseline = simulate_baseline(trace.params, trace.layout)
-    return judge_spd(trace, check_cov(trace, time_points=0), baseline)
+    if cov is None:
+        cov = check_cov(trace, time_points=0)
+    return judge_spd(trace, cov, baseline)
 
 
 def not_applicable(code: str, trace: Trace, why: str) -> Verdict:

@@ -150,3 +150,22 @@ def test_spd_a_baseline_stopped_without_the_model_limit_counts_as_slower() -> No
     unfinished = replace(finished_at(100.0), events=(event(0.0, "start", (0, 1), strip=0),))
     assert judge_spd(unfinished, COV_HOLDS, stopped).verdict == "violated"
     assert judge_spd(finished_at(100.0), Verdict("COV", "violated"), stopped).verdict == "violated"
+
+
+def test_check_all_certifies_coverage_once_for_cov_and_spd(monkeypatch):
+    # SPD needs COV's verdict; with both asked for, check_all hands COV's over
+    # instead of certifying the coverage a second time inside SPD.
+    import covproof.properties.cov as cov_module
+    from covproof.layout import make_layout
+    from covproof.model import simulate
+
+    trace = simulate(Params(N=4), make_layout((0.0, 0.0, 12.0, 6.0)))
+    calls: list[int] = []
+    real = cov_module.check_cov
+    monkeypatch.setattr(cov_module, "check_cov", lambda *a, **k: calls.append(1) or real(*a, **k))
+    alone = check_all(trace, codes=("SPD",))[0]
+    assert len(calls) == 1  # SPD on its own certifies COV itself
+    both = {v.code: v for v in check_all(trace, codes=("COV", "SPD"))}
+    assert len(calls) == 1  # ... but not again when COV was checked first
+    assert both["SPD"].verdict == alone.verdict == "holds"
+    assert both["SPD"].margin == alone.margin
