@@ -36,6 +36,14 @@ from covproof.generators.shapes import (
 )
 from covproof.layout import Layout, make_layout
 from covproof.params import Params
+from covproof.spacing import (
+    SPACING_READINGS,
+    check_reading,
+    max_cluster,
+    paper_min_spacing,
+    window_clearance,
+    window_clusters,
+)
 
 #: Placement modes in shrink order.
 MODES: tuple[str, ...] = ("free", "straddle", "cluster")
@@ -91,8 +99,13 @@ class LayoutOptions:
         Smallest distance from an obstacle to the field's long edges, m (and
         between two obstacles when ``spacing`` is smaller).
     spacing
-        Smallest distance between two obstacles, m; ``None``: the paper's
-        "sparsely spread" reading, ``d`` (:func:`paper_min_spacing`).
+        Smallest distance between two obstacles, m; ``None``: the corridor
+        clause of "sparsely spread", ``d`` (:func:`covproof.spacing.paper_min_spacing`).
+    sparse
+        The reading of "sparsely spread" (:data:`covproof.spacing.SPACING_READINGS`):
+        ``split-window`` (default) also keeps every cluster of obstacles in one
+        split window within what nested splits allow (for N = 8 to 11: one
+        obstacle per window), as PRM checks; ``corridor`` only the gap.
     end_margin
         Band kept free at both ends of the field, m (the formation starts and
         ends strips there); ``None``: ``d + robot_diameter``.
@@ -110,11 +123,15 @@ class LayoutOptions:
     min_radius: float = 0.25
     min_gap: float = 0.1
     spacing: float | None = None
+    sparse: str = SPACING_READINGS[0]
     end_margin: float | None = None
     cell: float = 0.5
     strips: tuple[int, int] = (1, 2)
     length: tuple[int, int] = (30, 50)
     kinds: tuple[str, ...] = KINDS
+
+    def __post_init__(self) -> None:
+        check_reading(self.sparse)
 
 
 def paper_max_diameter(params: Params) -> float:
@@ -122,25 +139,17 @@ def paper_max_diameter(params: Params) -> float:
     return max((params.N / 2.0 - 3.0) * params.d, 0.0)
 
 
-def paper_min_spacing(params: Params) -> float:
-    """The "sparsely spread" precondition as read here: obstacles at least ``d`` apart.
-
-    The same reading as ``covproof.properties.paper_min_spacing``
-    (docs/interpretation.md, "Sparsely spread").
-    """
-    return params.d
-
-
 def outside_options(params: Params, options: LayoutOptions) -> LayoutOptions:
     """``options`` widened past the geometric preconditions (``covproof check --outside``).
 
     Obstacles up to the paper's strip width ``(N/2 - 1) d`` across (twice
-    the bound for the reference setting) and as close as ``min_gap``.
+    the bound for the reference setting), as close as ``min_gap`` and as
+    many in one split window as fit (the ``corridor`` reading, with that gap).
     """
     from dataclasses import replace
 
     wide = max((params.N / 2.0 - 1.0) * params.d, paper_max_diameter(params))
-    return replace(options, max_diameter=wide, spacing=options.min_gap)
+    return replace(options, max_diameter=wide, spacing=options.min_gap, sparse="corridor")
 
 
 def obstacle_gap(params: Params, options: LayoutOptions) -> float:
@@ -177,14 +186,32 @@ def fields(
 
 
 class _Room:
-    """Clearance of candidate centres in the allowed region, given the obstacles placed."""
+    """Clearance of candidate centres in the allowed region, given the obstacles placed.
 
-    def __init__(self, region: tuple[float, float, float, float], gap: float, cell: float) -> None:
+    The clearance of a point is the largest radius of a disc there whose
+    obstacle stays in the region, ``gap`` from every obstacle placed and,
+    with a cluster cap (the split-window reading, :mod:`covproof.spacing`),
+    out of the split window of every cluster it may not join: it may join
+    one cluster only if that leaves at most ``cap`` obstacles in it.
+    """
+
+    def __init__(
+        self,
+        region: tuple[float, float, float, float],
+        gap: float,
+        cell: float,
+        params: Params,
+        cap: int | None,
+    ) -> None:
         self.region = region
         self.gap = gap
         self.cell = cell
+        self.params = params
+        self.cap = cap
         self.placed: list[Polygon] = []
+        self._clusters: list[tuple[int, ...]] = []
         self._grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._windows: list[np.ndarray] = []  # per placed obstacle, on the grid
 
     def clearance(self, x: float, y: float) -> float:
         ax0, ay0, ax1, ay1 = self.region
@@ -193,6 +220,10 @@ class _Room:
             c = min(
                 c, float(np.min(shapely.distance(shapely.points(x, y), self.placed))) - self.gap
             )
+            if self.cap is not None:
+                point = np.array([[x, y]])
+                each = [window_clearance(self.params, ob.bounds, point) for ob in self.placed]
+                c = min(c, float(self._window_limit(each)[0]))
         return c
 
     def grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -210,14 +241,14 @@ class _Room:
             for ob in self.placed:
                 clearance = np.minimum(clearance, shapely.distance(points, ob) - self.gap)
             self._grid = (centres, points, clearance)
-        return self._grid
-
-    def add(self, obstacle: Polygon) -> None:
-        self.placed.append(obstacle)
-        if self._grid is not None:
-            centres, points, clearance = self._grid
-            clearance = np.minimum(clearance, shapely.distance(points, obstacle) - self.gap)
-            self._grid = (centres, points, clearance)
+            if self.cap is not None:
+                self._windows = [
+                    window_clearance(self.params, ob.bounds, centres) for ob in self.placed
+                ]
+        centres, points, clearance = self._grid
+        if self.cap is not None and self.placed:
+            clearance = np.minimum(clearance, self._window_limit(self._windows))
+        return centres, points, clearance
 
     def best_cell(self, x: float, y: float, want: float) -> tuple[float, float, float]:
         """The cell nearest to ``(x, y)`` with clearance ``want``, else the roomiest cell.
@@ -230,6 +261,33 @@ class _Room:
             roomy = np.flatnonzero(clearance >= clearance.max())
         k = roomy[np.argmin(np.hypot(centres[roomy, 0] - x, centres[roomy, 1] - y))]
         return float(centres[k, 0]), float(centres[k, 1]), float(clearance[k])
+
+    def add(self, obstacle: Polygon) -> None:
+        self.placed.append(obstacle)
+        if self.cap is not None:
+            self._clusters = window_clusters(self.params, self.placed)
+        if self._grid is not None:
+            centres, points, clearance = self._grid
+            clearance = np.minimum(clearance, shapely.distance(points, obstacle) - self.gap)
+            self._grid = (centres, points, clearance)
+            if self.cap is not None:
+                self._windows.append(window_clearance(self.params, obstacle.bounds, centres))
+
+    def _window_limit(self, each: list[np.ndarray]) -> np.ndarray:
+        """Largest radius per point that joins at most one cluster, and only one with room.
+
+        ``each[k]``: :func:`covproof.spacing.window_clearance` of obstacle ``k``.
+        """
+        assert self.cap is not None
+        per = np.array([np.min([each[k] for k in c], axis=0) for c in self._clusters])
+        room = np.array([len(c) + 1 <= self.cap for c in self._clusters])
+        if len(per) == 1:
+            return np.where(room[0], np.inf, per[0])
+        order = np.argsort(per, axis=0)
+        cols = np.arange(per.shape[1])
+        first, second = per[order[0], cols], per[order[1], cols]
+        # Joining the nearest cluster (if it has room) lifts its limit: the next one binds.
+        return np.where(room[order[0]], second, first)
 
 
 def place_obstacles(
@@ -265,7 +323,7 @@ def place_obstacles(
         return make_layout(field, [], name=name)
     boundaries = x0 + params.width * np.arange(1, int(np.ceil((x1 - x0) / params.width - 1e-9)))
     gap = obstacle_gap(params, options)
-    room = _Room(region, gap, options.cell)
+    room = _Room(region, gap, options.cell, params, max_cluster(params, options.sparse))
     for spec in specs:
         tx, ty = _target(spec, region, room.placed, boundaries, gap + r_min, params.s_r)
         want = r_min + (r_cap - r_min) * spec.size / _STEPS

@@ -27,6 +27,15 @@ import shapely
 from covproof.layout import Layout
 from covproof.params import Params
 from covproof.properties.common import event_group, event_number, make_verdict
+from covproof.spacing import (
+    SPACING_READINGS,
+    box_gaps,
+    max_cluster,
+    paper_min_spacing,
+    split_window,
+    window_clusters,
+    window_pairs,
+)
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
 
@@ -39,18 +48,16 @@ CONVEX_RTOL = 1e-9
 #: ``CampaignResult.outside_reasons``).
 DIAMETER = "obstacle diameter <= (N/2 - 3) d"
 SPACING = "obstacles sparsely spread (gap >= d)"
+NESTING = "obstacles sparsely spread (no more per split window than nested splits allow)"
 CONVEX = "obstacles convex"
 DISJOINT = "obstacles disjoint"
 SUBGROUP = "every subgroup formed has >= 3 robots"
 REFUSED = "no split refused for a too-small subgroup"
 #: Which precondition belongs to the layout and which to the run.
-LAYOUT_KEYS: tuple[str, ...] = (DIAMETER, SPACING, CONVEX, DISJOINT)
+LAYOUT_KEYS: tuple[str, ...] = (DIAMETER, SPACING, NESTING, CONVEX, DISJOINT)
+#: The reading of "sparsely spread" PRM checks (``covproof.spacing``).
+SPACING_READING = SPACING_READINGS[0]
 RUN_KEYS: tuple[str, ...] = (SUBGROUP, REFUSED)
-
-
-def paper_min_spacing(d: float) -> float:
-    """The "sparsely spread" reading: two obstacles at least ``d`` apart (docs/interpretation.md)."""
-    return d
 
 
 def obstacle_diameter(polygon: shapely.Polygon) -> float:
@@ -175,8 +182,14 @@ def precondition_items(trace: Trace) -> list[dict[str, Any]]:
     return items
 
 
-def layout_items(params: Params, layout: Layout) -> list[dict[str, Any]]:
-    """The layout-level preconditions (obstacle sizes, shape, spacing): no run needed."""
+def layout_items(
+    params: Params, layout: Layout, reading: str = SPACING_READING
+) -> list[dict[str, Any]]:
+    """The layout-level preconditions (obstacle sizes, shape, spacing): no run needed.
+
+    ``reading`` is the reading of "sparsely spread" (``covproof.spacing``):
+    ``split-window`` adds the split-window item to the corridor one.
+    """
     max_diam = (params.N / 2.0 - 3.0) * params.d
     diameters = [obstacle_diameter(ob) for ob in layout.obstacles]
     if diameters:
@@ -189,6 +202,9 @@ def layout_items(params: Params, layout: Layout) -> list[dict[str, Any]]:
     items.append(_convexity_item(layout))
     items.append(_disjoint_item(layout))
     items.append(_spacing_item(params, layout))
+    cap = max_cluster(params, reading)
+    if cap is not None:
+        items.append(_window_item(params, layout, cap))
     return items
 
 
@@ -198,9 +214,11 @@ def outside_preconditions(items: list[dict[str, Any]]) -> tuple[str, ...]:
     return tuple(k for k in (*LAYOUT_KEYS, *RUN_KEYS) if k in bad)
 
 
-def layout_outside(params: Params, layout: Layout) -> tuple[str, ...]:
+def layout_outside(
+    params: Params, layout: Layout, reading: str = SPACING_READING
+) -> tuple[str, ...]:
     """:func:`outside_preconditions` of the layout alone (before or without a run)."""
-    return outside_preconditions(layout_items(params, layout))
+    return outside_preconditions(layout_items(params, layout, reading))
 
 
 def verdict_outside(verdict: Verdict) -> tuple[str, ...]:
@@ -281,7 +299,7 @@ def _disjoint_item(layout: Layout) -> dict[str, Any]:
 
 def _spacing_item(params: Params, layout: Layout) -> dict[str, Any]:
     """§1 "convex obstacles sparsely spread": no two obstacles closer than d (a corridor)."""
-    bound = paper_min_spacing(params.d)
+    bound = paper_min_spacing(params)
     obs = layout.obstacles
     if len(obs) < 2:
         item = _item(
@@ -311,6 +329,46 @@ def _spacing_item(params: Params, layout: Layout) -> dict[str, Any]:
         key=SPACING,
         scope="layout",
     )
+
+
+def _window_item(params: Params, layout: Layout, cap: int) -> dict[str, Any]:
+    """§1 "sparsely spread" and §2.3: no more obstacles in one split window than splits can nest.
+
+    The item's value is the size of the largest cluster of obstacles linked by
+    "in one split window" (``covproof.spacing``), its bound the nesting levels
+    the group size allows; the note names the closest pair of that cluster.
+    """
+    obs = layout.obstacles
+    clusters = window_clusters(params, obs)
+    largest = clusters[0] if clusters else ()
+    window = split_window(params)
+    note = (
+        f"split window: closer than the strip width {params.width:.3g} m across and "
+        f"{window:.3g} m along the strips; N = {params.N} nests {cap} split(s)"
+    )
+    if len(largest) > 1:
+        inside = set(largest)
+        pairs = [(i, j) for i, j in window_pairs(params, obs) if i in inside and j in inside]
+        gaps = [(box_gaps(obs[i].bounds, obs[j].bounds), i, j) for i, j in pairs]
+        (across, along), i, j = min(gaps, key=lambda g: g[0][1])
+        note += (
+            f"; obstacles {', '.join(map(str, largest))} in one window "
+            f"(closest: {i} and {j}, {across:.3g} m across, {along:.3g} m along)"
+        )
+    item = _item(
+        f"{NESTING} (largest cluster: {len(largest)})",
+        float(len(largest)),
+        float(cap),
+        False,
+        "§1, §2.3",
+        unit="obstacles",
+        note=note,
+        key=NESTING,
+        scope="layout",
+    )
+    if item["status"] == "holds":
+        item["margin"] = math.inf  # a count, not a distance: it does not enter PRM's margin
+    return item
 
 
 def check_prm(trace: Trace) -> Verdict:

@@ -2,7 +2,7 @@
 
 Stages, lowest first (a module may import its own stage and any lower one)::
 
-    formats (errors, io, params, layout, trace, verdicts)
+    formats (errors, io, params, layout, spacing, trace, verdicts)
     <- model
     <- coverage, generators
     <- properties, bounds
@@ -30,7 +30,7 @@ SOURCES = {
     "covproof.properties": ROOT / "properties",
     "covproof.generators": ROOT / "generators",
 }
-FORMATS = {"errors", "io", "params", "layout", "geo", "trace", "verdicts", "limits"}
+FORMATS = {"errors", "io", "params", "layout", "geo", "spacing", "trace", "verdicts", "limits"}
 RANK = {
     "formats": 0,
     "model": 1,

@@ -33,6 +33,7 @@ from covproof.generators import (
 )
 from covproof.layout import Layout, validate_layout
 from covproof.params import Params
+from covproof.spacing import box_gaps, max_cluster, split_window, window_clusters
 
 P = Params()
 FAST = settings(
@@ -71,6 +72,10 @@ def assert_valid(layout: Layout, params: Params, options: LayoutOptions) -> None
         assert math.isclose(ob.convex_hull.area, ob.area, rel_tol=1e-9)
         for other in layout.obstacles[i + 1 :]:
             assert ob.distance(other) >= obstacle_gap(params, options) - 1e-9
+    cap = max_cluster(params, options.sparse)
+    if cap is not None and layout.obstacles:
+        # Split window: no more obstacles within reach of one split than splits can nest.
+        assert len(window_clusters(params, layout.obstacles)[0]) <= cap
 
 
 @FAST
@@ -150,23 +155,66 @@ def test_some_layouts_straddle_a_strip_boundary() -> None:
     assert straddles(layout)
 
 
+@FAST
+@given(st.integers(8, 14).flatmap(lambda n: st.tuples(st.just(n), layouts(Params(N=n)))))
+def test_layouts_are_inside_the_preconditions_for_every_group_size(case) -> None:
+    n, layout = case
+    from covproof.properties import layout_outside
+
+    q = Params(N=n)
+    assert_valid(layout, q, LayoutOptions())
+    assert layout_outside(q, layout) == ()
+
+
 def test_some_layouts_cluster_a_second_obstacle_near_the_first() -> None:
-    # Inside the preconditions two obstacles are at least d apart ("sparsely
-    # spread"): a cluster puts the second within s_r beyond that gap.
-    reach = obstacle_gap(P, LayoutOptions()) + P.s_r
+    # Twelve robots nest two splits (halves of 6 split into 3 + 3, §2.3): a
+    # cluster puts a second obstacle within s_r beyond the gap d, in the
+    # first one's split window, so a split half meets both.
+    q = Params(N=12)
+    reach = obstacle_gap(q, LayoutOptions()) + q.s_r
 
     def clustered(lay: Layout) -> bool:
         obs = lay.obstacles
         return len(obs) >= 2 and obs[0].distance(obs[1]) <= reach and diameter(obs[0]) > 3.0
 
-    layout = find(layouts(P), clustered, settings=FIND)
+    layout = find(layouts(q), clustered, settings=FIND)
     assert clustered(layout)
+    assert window_clusters(q, layout.obstacles)[0] == (0, 1)
+
+
+def test_ten_robots_never_get_two_obstacles_in_one_split_window() -> None:
+    # A half of 5 cannot split again (2 + 3): the cluster mode finds no room
+    # near the first obstacle and the second goes one window away.
+    rng = random.Random(5)
+    strategy = layouts(P, max_obstacles=4)
+    many = 0
+    for _ in range(40):
+        layout = _decode(strategy, rng.randbytes(2048))
+        if layout is not None and len(layout.obstacles) >= 2:
+            many += 1
+            assert all(len(c) == 1 for c in window_clusters(P, layout.obstacles))
+    assert many >= 10
+
+
+def test_two_obstacles_shrink_to_one_split_window_apart() -> None:
+    """The new spacing's shrink target: two smallest triangles in one strip,
+    the second at the nearest grid cell one split window along from the first."""
+    layout = find(layouts(P), lambda lay: len(lay.obstacles) >= 2, settings=FIND)
+    a, b = layout.obstacles
+    across, along = box_gaps(a.bounds, b.bounds)
+    assert layout.bounds == (0.0, 0.0, P.width, 30.0)
+    assert across == 0.0
+    cell = LayoutOptions().cell
+    assert split_window(P) <= along <= split_window(P) + cell
 
 
 def test_default_layouts_are_inside_the_geometric_preconditions() -> None:
+    from covproof.generators import paper_min_spacing as generator_spacing
     from covproof.properties import layout_outside, paper_min_spacing
 
-    assert obstacle_gap(P, LayoutOptions()) == paper_min_spacing(P.d) == P.d
+    # One function, not two copies: PRM and the generator read the same clause.
+    assert generator_spacing is paper_min_spacing
+    assert obstacle_gap(P, LayoutOptions()) == paper_min_spacing(P) == P.d
     rng = random.Random(3)
     strategy = layouts(P, max_obstacles=4)
     for _ in range(40):
@@ -180,12 +228,34 @@ def test_outside_options_reach_past_the_preconditions() -> None:
 
     opts = outside_options(P, LayoutOptions(max_obstacles=4))
     assert opts.max_diameter > paper_max_diameter(P) and obstacle_gap(P, opts) == opts.min_gap
+    assert opts.sparse == "corridor"
+    wide = layouts(
+        P,
+        max_obstacles=4,
+        max_diameter=opts.max_diameter,
+        spacing=opts.spacing,
+        sparse=opts.sparse,
+    )
     close = find(
-        layouts(P, max_obstacles=4, max_diameter=opts.max_diameter, spacing=opts.spacing),
+        wide,
         lambda lay: "obstacles sparsely spread (gap >= d)" in layout_outside(P, lay),
         settings=FIND,
     )
     assert len(close.obstacles) >= 2
+    nested = find(
+        wide,
+        lambda lay: (
+            layout_outside(P, lay)
+            == ("obstacles sparsely spread (no more per split window than nested splits allow)",)
+        ),
+        settings=FIND,
+    )
+    assert len(nested.obstacles) == 2
+
+
+def test_an_unknown_spacing_reading_is_refused() -> None:
+    with pytest.raises(ValueError, match="unknown spacing reading 'sparse'"):
+        LayoutOptions(sparse="sparse")
 
 
 def _decode(strategy: st.SearchStrategy[Layout], buffer: bytes) -> Layout | None:

@@ -101,13 +101,21 @@ def check_campaign_work(params: Params, options: Any, max_work: float, source: s
 def print_header(params: Params, campaign: Campaign, where: str, console: Console) -> None:
     """One paragraph: what is searched, how hard, where."""
     from covproof.generators import obstacle_gap, paper_max_diameter
+    from covproof.spacing import max_cluster, split_window
 
     opts = campaign.spec().options
     bound = opts.max_diameter if opts.max_diameter is not None else paper_max_diameter(params)
+    cap = max_cluster(params, opts.sparse)
+    window = (
+        ""
+        if cap is None
+        else f", at most {cap} per split window ({params.width:g} m across, "
+        f"{split_window(params):.3g} m along the strips)"
+    )
     console.print(
         f"[bold]covproof check[/bold]: N = {params.N}, d = {params.d:g} m, s_t = {params.s_t:g} m, "
         f"s_r = {params.s_r:g} m, strip width {params.width:g} m, obstacle diameter <= {bound:g} m, "
-        f"obstacles >= {obstacle_gap(params, opts):g} m apart"
+        f"obstacles >= {obstacle_gap(params, opts):g} m apart{window}"
     )
     if opts.field is None:
         shape = f"{opts.strips[0]}-{opts.strips[1]} strips"
