@@ -10,6 +10,10 @@ along the strip), which is what docs/interpretation.md §14 reads
 "sparsely spread" from.
 
     python benchmarks/check_preconditions.py --seeds 1 2 3 --examples 64 --jobs 2
+    python benchmarks/check_preconditions.py --sparse corridor   # the layouts before issue 10
+
+With ``--sparse corridor`` the generator draws exactly the layouts it drew
+before the split-window reading (the same choices, no window clearance).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import argparse
 import json
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from typing import Any
 
 import shapely
@@ -28,13 +33,14 @@ from covproof.params import Params, load_params
 from covproof.verdicts import CODES
 
 
-def measure(args: tuple[Params, int, int]) -> dict[str, Any]:
+def measure(args: tuple[Params, int, int, str]) -> dict[str, Any]:
     """Simulate and check example ``index`` of campaign ``seed``."""
     from covproof.model import simulate
     from covproof.properties import check_all, verdict_outside
 
-    params, seed, index = args
-    layout = layout_decoder(params, default_layout_options())(example_buffer(seed, index))
+    params, seed, index, sparse = args
+    options = replace(default_layout_options(), sparse=sparse)
+    layout = layout_decoder(params, options)(example_buffer(seed, index))
     t0 = time.perf_counter()
     trace = simulate(params, layout)
     verdicts = tuple(check_all(trace, codes=tuple(c for c in CODES if c != "SPD")))
@@ -86,9 +92,15 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--params", help="TOML parameter file (default: the reference setting)")
     ap.add_argument("--json", help="also write the rows to this file")
+    ap.add_argument(
+        "--sparse",
+        default="split-window",
+        choices=("split-window", "corridor"),
+        help="reading of 'sparsely spread' the layouts are drawn with (corridor: before issue 10)",
+    )
     a = ap.parse_args()
     params = load_params(a.params) if a.params else Params()
-    tasks = [(params, s, i) for s in a.seeds for i in range(a.examples)]
+    tasks = [(params, s, i, a.sparse) for s in a.seeds for i in range(a.examples)]
     with ProcessPoolExecutor(a.jobs) as pool:
         rows = list(pool.map(measure, tasks))
     for r in rows:
