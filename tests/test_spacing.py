@@ -147,15 +147,17 @@ def _trace(params: Params, layout: Layout):
     return make_trace(pos, params=params, layout=layout)
 
 
-#: Layouts found by `covproof check` (seeds 1-3, reference setting) after the
-#: split-window reading, and the two runs that still refused a split
+#: Layouts found by `covproof check` (seeds 0-3, reference setting) after the
+#: split-window reading, and three runs that still refused a split
 #: (docs/findings.md, "Generated layouts inside the preconditions").
 F2_FOUND = (
+    "check-seed0-frm-n10",
     "check-seed1-ovl-n10",
     "check-seed2-cov-n10",
     "check-seed3-ovl-n10",
     "refused-after-projection-n10",
     "refused-late-rejoin-n10",
+    "refused-stuck-half-n10",
 )
 
 
