@@ -3,12 +3,14 @@
 Obstacles are placed one after the other in what is still free. Each one
 names a *target* point (offsets from the middle of the allowed region) and a
 radius; its centre is the target itself when the target has *clearance*
-(distance to the allowed region's edge and, less the gap, to every obstacle
-placed so far) for the smallest radius, else the nearest cell of a grid of
-candidate centres that has. The
-radius is cut to that clearance and to the diameter bound, and a convex shape
-is drawn inside the disc (:mod:`covproof.generators.shapes`), so the obstacle
-is inside the field and at least ``min_gap`` from every other one.
+(distance to the allowed region's edge, less the gap to every obstacle
+placed so far, and, under the ``split-window`` reading of "sparsely spread",
+the window clearance of every cluster it may not join: :mod:`covproof.spacing`)
+for the smallest radius, else the nearest cell of a grid of candidate centres
+that has. The radius is cut to that clearance and to the diameter bound, and
+a convex shape is drawn inside the disc (:mod:`covproof.generators.shapes`),
+so the obstacle is inside the field, at least the gap from every other one
+and inside PRM's layout-level preconditions.
 
 Shrinking: each of ``max_obstacles`` slots has a presence flag that shrinks
 to False, so the shrinker removes obstacles one by one; removing one only
@@ -67,7 +69,8 @@ class ObstacleSpec:
         ``free``: the target point; ``straddle``: the target moved onto the
         nearest interior strip boundary; ``cluster``: a point near the previous
         obstacle (in the direction ``px``, at most ``s_r`` beyond its disc), so
-        a split subgroup meets both.
+        a split subgroup meets both (where N nests that split; else the
+        point has no room and the obstacle goes one split window away).
     px, py
         The target, as offsets ``/ 1000`` from the middle of the allowed
         region (``-500`` to ``500``: edge to edge).

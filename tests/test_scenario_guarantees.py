@@ -122,7 +122,9 @@ def sparse_layouts(n: int):
     """Layouts inside the paper's preconditions, "sparsely spread" as
     docs/findings.md reads it: convex, diameter <= (N/2 - 3) d, one to three
     obstacles, every two (and each and the field's long edges) at least s_r
-    apart, so that no robot senses two obstacles at once."""
+    apart, so that no robot senses two obstacles at once, and no more in one
+    split window than N nests splits (the generator's default, PRM's
+    reading: docs/interpretation.md §14; since issue 10's s5-gen)."""
     p = Params(N=n)
     return layouts(p, max_obstacles=3, min_gap=p.s_r, strips=(1, 2), length=(30, 45)).filter(
         lambda layout: len(layout.obstacles) > 0
