@@ -72,11 +72,13 @@ def test_named_scenario_keeps_the_promises(name: str, n: int) -> None:
 
 #: Generated layouts on which the model once broke promises (docs/findings.md F2),
 #: stored as files: the robots' team size for each.
-F2_LAYOUTS = {"behind-its-place-n10": 10, "behind-its-place-n12": 12}
+F2_LAYOUTS = {"behind-its-place-n10": 10, "behind-its-place-n12": 12, "chatter-stuck-n10": 10}
 
 #: Stored F2 layouts that still break promises: exactly which (docs/findings.md F2).
 F2_OPEN = {
     "behind-its-place-n10": frozenset({"CON"}),  # link 5-6 at 3.35 m, middle robot at the back
+    # link 7-8 at 3.35 m while robot 7 shuttles at the sliver's tip (docs/findings.md F2)
+    "behind-its-place-n12": frozenset({"CON"}),
 }
 
 
@@ -92,6 +94,19 @@ def test_f2_layouts_keep_the_promises(name: str) -> None:
         assert set(found) == F2_OPEN[name], found
         pytest.xfail(f"docs/findings.md F2 (open): {found}")
     assert found == {}
+
+
+def test_a_follower_turned_back_at_the_same_spot_goes_round_the_sliver() -> None:
+    """Robot 2 (N = 10, second strip), its neighbour hidden behind a 0.6 m
+    sliver, shuttled between a step towards that neighbour (clear by 2 cm) and
+    the contour step back (the next step that way was blocked) from t = 115 s;
+    its chain waited behind it and the run ended stuck at 270.7 s (found by
+    the deep profile, docs/findings.md F2). Turned back at the same spot
+    twice, it now needs half the wall clearance to spare and goes round."""
+    layout = load_layout(DATA / "chatter-stuck-n10.geojson")
+    trace = simulate(Params(), layout)
+    assert trace.events[-1].kind == "finish"
+    assert broken_in(trace) == {}
 
 
 def test_a_middle_robot_sent_to_an_obstacle_that_never_hid_its_partner_meets_it() -> None:

@@ -177,6 +177,8 @@ class Engine(Manoeuvres):
         self.wall = np.full(n, -1, dtype=np.int64)
         self.wall_dir = np.zeros(n, dtype=np.int64)
         self.sticky = np.zeros(n, dtype=bool)
+        # wall-follower -> (spot it was last turned back at, shuttling there?, went that way)
+        self.turned_back: dict[int, tuple] = {}
         self.link_angle = np.full(n, self.form.angle)  # per slot, for (3) (§2.4, §23)
         self.angle_emitted: dict[int, float] = {}
         self.refused: set[tuple[int, int, int]] = set()

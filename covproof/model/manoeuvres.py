@@ -421,6 +421,7 @@ class Manoeuvres(Approaching, Stretching, WallLeaving, Leading):
             self.approach_obstacle(s, iv, side)
         elif self.wall[s] < 0 and reason and ob >= 0:
             self.wall[s] = ob
+            self.turned_back.pop(s, None)
             self.wall_dir[s] = side if p.wall_side == "paper" else self.side_of_leader(iv, ob, side)
             self.sticky[s] = p.middle_wall_follow == "until-meet" and s == iv.far_end
             if s == iv.far_end and ob == iv.obstacle:

@@ -23,10 +23,11 @@ from covproof.model.controller import is_carried_back, step_towards
 class WallLeaving:
     """How a wall-follower gets back to its place (mixed into Manoeuvres)."""
 
-    def is_clear(self, s: int, end: np.ndarray) -> bool:
-        """Is the straight path from robot ``s`` to ``end`` clear of every obstacle (2 cm spare)?"""
+    def is_clear(self, s: int, end: np.ndarray, spare: float = 0.02) -> bool:
+        """Is the straight path from robot ``s`` to ``end`` clear of every obstacle
+        (``spare`` m beyond the robot's radius; 2 cm by default)?"""
         blocked, _ = self.world.blocked_segments(
-            self.pos[[s]], np.asarray(end, dtype=float)[None], buffer=self.p.robot_radius + 0.02
+            self.pos[[s]], np.asarray(end, dtype=float)[None], buffer=self.p.robot_radius + spare
         )
         return not blocked[0]
 
@@ -57,9 +58,12 @@ class WallLeaving:
         the chain its place depends on).
         """
         here = math.dist(self.pos[s], desired)
-        away = self.pos[s, 1] > desired[1] or is_carried_back(
+        back = is_carried_back(
             self.world, int(self.wall[s]), self.pos[s], int(self.wall_dir[s]), move
         )
+        if not back:
+            self.turned_back.pop(s, None)
+        away = self.pos[s, 1] > desired[1] or back
         # Waiting is for its place to come; if the neighbour it follows is
         # leaving its range instead, its place is not coming that way.
         # Where it believes that neighbour is: sensed (one period ahead), or as
@@ -81,7 +85,22 @@ class WallLeaving:
             # (§2.4: the neighbour "stays in its detection range"), else the
             # paper's contour (condition 3: it goes round to restore sight).
             towards = step_towards(self.pos[s], ahead, step)
-            return towards if self.is_clear(s, self.pos[s] + towards) else move
+            # Hysteresis, as for leaving the wall (move_followers): a step that
+            # way clear by 2 cm may lead back into the very spot the contour
+            # just took it out of (the next step that way is blocked), and it
+            # would shuttle between the two for good (tests/data/f2/
+            # chatter-stuck-n10). Once it is turned back at the same spot
+            # twice, it takes that way again only with half the wall
+            # clearance to spare, until the contour stops carrying it back.
+            spot, chatter, went = self.turned_back.get(s, (None, False, False))
+            spare = 0.5 * self.p.wall_clearance if chatter else 0.02
+            if self.is_clear(s, self.pos[s] + towards, spare):
+                self.turned_back[s] = (spot, chatter, True)
+                return towards
+            if went:
+                again = spot is not None and math.dist(spot, self.pos[s]) < 0.5 * step
+                self.turned_back[s] = (self.pos[s].copy(), chatter or again, False)
+            return move
         direct = step_towards(self.pos[s], desired, step)
         if self.is_clear(s, self.pos[s] + direct):
             return direct
