@@ -172,10 +172,38 @@ CANDIDATES = 8
 Request = tuple[str, _Intervals, np.ndarray, np.ndarray]
 
 
+def next_split(
+    splits: list[tuple[float, tuple[int, int] | None]], t: float, robots: np.ndarray
+) -> float | None:
+    """When robots of ``robots`` split again after ``t`` (the next obstacle), or ``None``.
+
+    A split of any subgroup containing some of them counts: from then on the
+    algorithm deforms their formation for the next obstacle (§2.2, §2.3), so
+    the restoration of the last one can no longer be judged.
+    """
+    lo, hi = int(robots[0]), int(robots[-1])
+    for ts, group in splits:
+        if ts <= t:
+            continue
+        if group is None or (group[0] <= hi and lo <= group[1]):
+            return ts
+    return None
+
+
 def restoration(
-    trace: Trace, t_rejoin: float, robots: np.ndarray, phase: Phase, tol: float, distance: float
+    trace: Trace,
+    t_rejoin: float,
+    robots: np.ndarray,
+    phase: Phase,
+    tol: float,
+    distance: float,
+    t_stop: float | None = None,
 ) -> Generator[Request, Any, dict[str, Any]]:
     """Judge one rejoin: the first time the formation is back within ``tol``, and the travel until then.
+
+    The window ends at the phase end, or at ``t_stop`` if earlier (the next
+    split of these robots); a window that ends before ``distance`` of travel
+    is not judged unless the formation was restored in it.
 
     A generator: it yields the searches it needs (:data:`Request`) and is
     sent their answers, so :func:`_search_together` can run the searches of
@@ -190,8 +218,9 @@ def restoration(
 
     y0 = float(positions_at(trace, t_rejoin)[robots, 1].mean())
     # Candidate times: the rejoin, the samples of the phase after it, the phase end.
-    ts = np.concatenate(([t_rejoin], times[(times > t_rejoin) & (times < phase.t1)], [phase.t1]))
-    ts = ts[ts <= phase.t1]
+    t1 = phase.t1 if t_stop is None else max(t_rejoin, min(phase.t1, t_stop))
+    ts = np.concatenate(([t_rejoin], times[(times > t_rejoin) & (times < t1)], [t1]))
+    ts = ts[ts <= t1]
     travel = travel_at(ts)
     beyond = np.flatnonzero(travel >= distance)
     complete = len(beyond) > 0
@@ -312,6 +341,7 @@ def check_frm(
     phases = sweep_phases(trace)
     results: list[dict[str, Any]] = []
     judges: list[tuple[int, Generator[Request, Any, dict[str, Any]]]] = []
+    splits = [(e.t, event_group(e)) for e in trace.events_of("split")]
     for e in trace.events_of("rejoin"):
         group = event_group(e)
         lo, hi = group if group is not None else (0, trace.n_robots - 1)
@@ -331,11 +361,19 @@ def check_frm(
                 }
             )
             continue
-        results.append({"robots": [int(robots[0]), int(robots[-1])]})
-        judges.append((len(results) - 1, restoration(trace, e.t, robots, phase, tol, dist)))
+        row: dict[str, Any] = {"robots": [int(robots[0]), int(robots[-1])]}
+        t_split = next_split(splits, e.t, robots)
+        if t_split is not None and t_split < phase.t1:
+            row["t_next_split"] = t_split
+        results.append(row)
+        judges.append(
+            (len(results) - 1, restoration(trace, e.t, robots, phase, tol, dist, t_split))
+        )
     judged_rows = _search_together([j for _, j in judges], tol)
     for (row, _), res in zip(judges, judged_rows, strict=True):
         results[row] = {**res, **results[row]}
+        if res["judged"] or res["restored"]:
+            results[row].pop("t_next_split", None)  # the split came too late to matter
     details: dict[str, Any] = {"tolerance": tol, "distance": dist, "rejoins": results[:MAX_LISTED]}
     failed = [r for r in results if r["judged"] and not r["restored"]]
     unjudged = [r for r in results if not r["judged"] and not r["restored"]]
@@ -360,6 +398,9 @@ def check_frm(
         msg = f"the preferred formation (tolerance {tol:.3g} m) was restored after {len(judged)} rejoin(s) within {dist:.3g} m of travel"
         if margin is not None:
             msg += f" (margin {margin:.3g} m)"
-        if unjudged:
-            msg += f"; {len(unjudged)} rejoin(s) too close to a strip end to judge"
+        cut = sum(1 for r in unjudged if "t_next_split" in r)
+        if len(unjudged) > cut:
+            msg += f"; {len(unjudged) - cut} rejoin(s) too close to a strip end to judge"
+        if cut:
+            msg += f"; {cut} rejoin(s) not judged: the group split again (next obstacle) before restoring"
     return make_verdict("FRM", "holds", margin, None, msg, details)

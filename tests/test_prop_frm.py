@@ -270,3 +270,54 @@ def assert_restoration_agrees_with_dense_sampling(seed: int) -> tuple[bool, bool
         assert r["judged"] == bool(len(reach)), (r, travel.max(), dist)
         assert v.verdict == ("violated" if len(reach) else "holds")
     return r["restored"], r["judged"]
+
+
+def split_again_trace(at: float, group: list[int]):
+    """Robot 5 1 m off from t = 15 s on; the rejoin at 20 s; a split at ``at``."""
+    trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10.0, "split", (4, 5), group=[0, 9]),
+        event(20.0, "rejoin", (4, 5), group=[0, 9]),
+        event(at, "split", (group[0] + group[1]) // 2 + np.array([0, 1]), group=group),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    return make_trace(
+        trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
+    )
+
+
+def test_a_group_that_splits_again_before_restoring_is_not_judged() -> None:
+    # The next obstacle comes 1 s (0.5 m of travel) after the rejoin: from
+    # then on the algorithm deforms the formation for it (found by `covproof
+    # check --seed 2`, tests/data/f2/open-frm-n10). Not judged, as a strip end.
+    v = check_frm(split_again_trace(21.0, [0, 9]))
+    assert v.verdict == "holds"
+    assert "split again" in v.message
+    assert v.details["rejoins"][0]["t_next_split"] == pytest.approx(21.0)
+    assert v.details["rejoins"][0]["judged"] is False
+
+
+def test_a_split_after_the_restoration_distance_does_not_excuse_it() -> None:
+    # 6.6 m of travel at 0.5 m/s ends at t = 33.2 s: a split at 40 s is too late.
+    v = check_frm(split_again_trace(40.0, [0, 9]))
+    assert v.verdict == "violated"
+
+
+def test_a_split_of_other_robots_does_not_excuse_a_rejoined_group() -> None:
+    trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10.0, "split", (1, 2), group=[0, 4]),
+        event(20.0, "rejoin", (7, 8), group=[5, 9]),  # robot 5 is 1 m off
+        event(21.0, "split", (1, 2), group=[0, 3]),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    t = make_trace(
+        trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
+    )
+    assert check_frm(t).verdict == "violated"
