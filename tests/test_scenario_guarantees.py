@@ -72,13 +72,27 @@ def test_named_scenario_keeps_the_promises(name: str, n: int) -> None:
 
 #: Generated layouts on which the model once broke promises (docs/findings.md F2),
 #: stored as files: the robots' team size for each.
-F2_LAYOUTS = {"behind-its-place-n10": 10, "behind-its-place-n12": 12, "chatter-stuck-n10": 10}
+F2_LAYOUTS = {
+    "behind-its-place-n10": 10,
+    "behind-its-place-n12": 12,
+    "chatter-stuck-n10": 10,
+    "open-hidden-follower-n10": 10,
+    "open-hidden-middle-n10": 10,
+    "open-back-face-pocket-n10": 10,
+    "open-frm-n10": 10,
+}
 
 #: Stored F2 layouts that still break promises: exactly which (docs/findings.md F2).
 F2_OPEN = {
     "behind-its-place-n10": frozenset({"CON"}),  # link 5-6 at 3.35 m, middle robot at the back
     # link 7-8 at 3.35 m while robot 7 shuttles at the sliver's tip (docs/findings.md F2)
     "behind-its-place-n12": frozenset({"CON"}),
+    # `covproof check --seed 1`: links 3-4 at 3.42 m, robot 4 round a sliver's far end
+    "open-hidden-follower-n10": frozenset({"OVL", "CON"}),
+    # `covproof check --seed 3`: links 5-6 at 3.78 m, robot 5 across a triangle's near face
+    "open-hidden-middle-n10": frozenset({"OVL", "CON"}),
+    # `covproof check --seed 2`: 0.16 m^2 unsensed under a slanted back face
+    "open-back-face-pocket-n10": frozenset({"COV"}),
 }
 
 
@@ -149,12 +163,14 @@ DEEP = current_profile().name == "deep"
 
 @pytest.mark.xfail(
     DEEP,
-    # About 1 example in 25 still breaks a promise (docs/findings.md F2): 50
-    # random ones then pass now and then, so an XPASS is no signal here.
+    # 1 of the 50 examples of hypothesis seed 1 still breaks a promise
+    # (docs/findings.md F2): other seeds' 50 often all pass, so an XPASS is no
+    # signal here.
     strict=False,
     raises=AssertionError,  # a broken promise, not a crash
     reason="docs/findings.md F2 (open): some generated layouts still break promises "
-    "(a wall-follower chattering behind a small obstacle; a dead end that ends stuck)",
+    "(a nested split whose made leader stays at the first obstacle ends stuck; a hidden "
+    "neighbour moving out of range)",
 )
 @settings(
     max_examples=50 if DEEP else 4,
