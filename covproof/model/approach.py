@@ -105,23 +105,3 @@ class Approaching:
         return limit_step(
             self.pos[s], step_towards(self.pos[s], goal, step), math.inf, None, reach, rear
         )
-
-    def has_met_after_approach(self, s: int, partner: int, split: int, seen: np.ndarray) -> bool:
-        """Has middle robot ``s``, sent to its obstacle, met its partner?
-
-        Seeing it again at the edge of its range is not meeting it; being in
-        their desired relative position again, after having lost sight of
-        each other, is (§2.2: "meet again in their desired relative position"),
-        or, for a pair that never lost sight, once both are past the obstacle.
-        """
-        if not (0 <= partner < self.p.N and seen[s, partner]):
-            return False
-        # Never lost sight of each other (an obstacle too small to hide one
-        # from the other): as in detect_meetings, once both are past it.
-        behind = self.world.max_y[int(self.wall[s])] + self.world.offset
-        past = self.pos[s, 1] > behind and self.pos[partner, 1] > behind
-        if split not in self.parted and not past:
-            return False
-        want = self.offsets[partner] - self.offsets[s]
-        gap = np.hypot(*((self.pos[partner] - self.pos[s]) - want))
-        return bool(gap <= self.p.meet_tolerance)

@@ -167,12 +167,7 @@ class Manoeuvres(Approaching, Stretching, WallLeaving, Leading):
                     self.wall[hi] >= 0 and hi not in made
                 ):
                     continue
-                behind = self.world.max_y[sp.obstacle] + self.world.offset
-                past = self.pos[lo, 1] > behind and self.pos[hi, 1] > behind
-                # With 'apart' seeking the pair drifts apart right after the
-                # split (it follows its halves): only losing sight counts then.
-                met = self.parted if self.p.partner_seek == "apart" else self.apart
-                if not near or (sp.ident not in met and not past):
+                if not self.is_met(lo, hi, sp.ident, sp.obstacle, seen):
                     continue
                 fact = Knowledge(frozenset(), frozenset({sp.ident}), frozenset({sp.obstacle}))
                 self.add_fact(lo, fact)
@@ -197,6 +192,34 @@ class Manoeuvres(Approaching, Stretching, WallLeaving, Leading):
                     )
                 changed = True
         return changed
+
+    def is_met(self, lo: int, hi: int, split: int, obstacle: int, seen: np.ndarray) -> bool:
+        """Has split pair ``lo``, ``hi`` met *again* in its desired relative position (§2.2)?
+
+        "robots N/2 and N/2 + 1 will meet again in their desired relative
+        position": they sense each other within ``meet_tolerance`` of that
+        relative position, and they have been apart since the split (with
+        ``partner_seek = "apart"`` they drift apart right after it, following
+        their halves, so only losing sight of each other counts), or, for an
+        obstacle too small to hide one from the other, both are past it.
+        The rejoin (``detect_meetings``) and a middle robot sent to its
+        obstacle (§21) use this one test. A middle robot that met its
+        obstacle itself stops *following the edge* on seeing its partner
+        again (``may_stop_wall_follow``): the meeting then needs the
+        conditions of §2.2 to clear, and requiring the relative position for
+        leaving the edge held middle robots on the edge for good (13 of 50
+        generated layouts ended stuck, docs/findings.md).
+        """
+        if not seen[lo, hi]:
+            return False
+        want = self.offsets[hi] - self.offsets[lo]
+        if np.hypot(*((self.pos[hi] - self.pos[lo]) - want)) > self.p.meet_tolerance:
+            return False
+        met = self.parted if self.p.partner_seek == "apart" else self.apart
+        if split in met:
+            return True
+        behind = self.world.max_y[obstacle] + self.world.offset
+        return bool(self.pos[lo, 1] > behind and self.pos[hi, 1] > behind)
 
     # --------------------------------------------------------------- followers
     def move_followers(self, seen: np.ndarray, moves: np.ndarray) -> None:
@@ -513,7 +536,9 @@ class Manoeuvres(Approaching, Stretching, WallLeaving, Leading):
         # the pair has been apart is the split itself, not the meeting.
         if self.approaching.get(s) == split:
             # Its partner is coming round the far side: it waits at the back.
-            return self.has_met_after_approach(s, partner, split, seen)
+            return 0 <= partner < self.p.N and self.is_met(
+                min(s, partner), max(s, partner), split, int(self.wall[s]), seen
+            )
         if 0 <= partner < self.p.N and seen[s, partner] and split in self.apart:
             # Met (§2.4): now the conditions of §2.2 apply; while they hold it
             # stays sticky, waiting at the back next to its partner.
