@@ -80,6 +80,7 @@ F2_LAYOUTS = {
     "open-hidden-middle-n10": 10,
     "open-back-face-pocket-n10": 10,
     "open-frm-n10": 10,
+    "open-three-triangles-stuck-n11": 11,
 }
 
 #: Stored F2 layouts that still break promises: exactly which (docs/findings.md F2).
@@ -93,6 +94,9 @@ F2_OPEN = {
     "open-hidden-middle-n10": frozenset({"OVL", "CON"}),
     # `covproof check --seed 2`: 0.16 m^2 unsensed under a slanted back face
     "open-back-face-pocket-n10": frozenset({"COV"}),
+    # the deep test's shrunk failure (hypothesis seed 1): a nested split's made
+    # leader stays behind the first obstacle, the run ends stuck
+    "open-three-triangles-stuck-n11": frozenset({"COV", "CON", "STK"}),
 }
 
 
