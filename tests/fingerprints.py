@@ -11,6 +11,14 @@ Usage::
 
     python tests/fingerprints.py --record   # write tests/data/fingerprints.json
     python tests/fingerprints.py            # compare; exit 1 and list any difference
+    python tests/fingerprints.py --dump DIR      # save every case's events and positions
+    python tests/fingerprints.py --against DIR   # events exactly, positions within 1e-9 m
+
+The SHA mode asks for the same bits. The ``--against`` mode asks for the same
+model: every case's events (kinds, robots, times to 1e-6 s, data) exactly as
+dumped, the same number of samples, and every sampled position within
+``POSITION_TOL`` of the dumped one; it prints the largest position
+difference per case (a compiled kernel may round differently from GEOS).
 
 Record before touching engine code, compare after. A change that is meant
 to change the model re-records, and says so in its commit message.
@@ -21,6 +29,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -28,6 +37,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 STORE = HERE / "data" / "fingerprints.json"
 LAYOUTS = HERE / "data" / "fingerprint_layouts"
+#: Largest position difference (m) the ``--against`` mode accepts.
+POSITION_TOL = 1e-9
 
 
 def cases() -> Iterator[tuple[str, object, object]]:
@@ -66,6 +77,84 @@ def fingerprint(params: object, layout: object) -> dict[str, object]:
     }
 
 
+def run_case(params: object, layout: object) -> tuple[list[str], object, object]:
+    """One run's model-level content: event lines (no ``mode`` events), times, positions."""
+    import numpy as np
+
+    from covproof.model import simulate
+
+    trace = simulate(params, layout)  # type: ignore[arg-type]
+    events = [
+        f"{e.t:.6f} {e.kind} {list(e.robots)} {json.dumps(e.data, sort_keys=True, default=str)}"
+        for e in trace.events
+        if e.kind != "mode"
+    ]
+    return events, np.asarray(trace.times), np.asarray(trace.positions)
+
+
+def dump(folder: Path) -> int:
+    """Save every case's events, times and positions under ``folder``."""
+    import numpy as np
+
+    folder.mkdir(parents=True, exist_ok=True)
+    count = 0
+    for name, p, lay in cases():
+        events, times, positions = run_case(p, lay)
+        np.savez(folder / f"{name}.npz", times=times, positions=positions)
+        (folder / f"{name}.events.json").write_text(json.dumps(events, indent=0) + "\n")
+        count += 1
+    return count
+
+
+def compare_runs(
+    name: str, old: tuple[list[str], object, object], new: tuple[list[str], object, object]
+) -> tuple[float, str | None]:
+    """Largest position difference (m) of one case, and what breaks "same model" (or None)."""
+    import numpy as np
+
+    (ev_a, t_a, x_a), (ev_b, t_b, x_b) = old, new
+    if ev_a != ev_b:
+        first = next(
+            (
+                f"event {i}: {x!r} -> {y!r}"
+                for i, (x, y) in enumerate(zip(ev_a, ev_b, strict=False))
+                if x != y
+            ),
+            f"events {len(ev_a)} -> {len(ev_b)}",
+        )
+        return math.inf, f"{name}: events differ ({first})"
+    if np.shape(x_a) != np.shape(x_b):
+        return math.inf, f"{name}: samples {len(t_a)} -> {len(t_b)}"
+    worst = float(np.abs(np.asarray(x_a) - np.asarray(x_b)).max(initial=0.0))
+    worst_t = float(np.abs(np.asarray(t_a) - np.asarray(t_b)).max(initial=0.0))
+    if worst > POSITION_TOL or worst_t > POSITION_TOL:
+        return worst, f"{name}: positions differ by {worst:.3g} m, times by {worst_t:.3g} s"
+    return worst, None
+
+
+def against(folder: Path) -> int:
+    """Compare every case with the runs dumped under ``folder``; print per-case maxima."""
+    import numpy as np
+
+    failures = 0
+    for name, p, lay in cases():
+        stored = folder / f"{name}.npz"
+        if not stored.exists():
+            print(f"{name}: not in {folder} (dump it first with --dump)")
+            failures += 1
+            continue
+        with np.load(stored) as z:
+            old = (
+                json.loads((folder / f"{name}.events.json").read_text()),
+                z["times"],
+                z["positions"],
+            )
+        worst, problem = compare_runs(name, old, run_case(p, lay))
+        print(problem or f"{name}: same events, max position difference {worst:.3g} m")
+        failures += problem is not None
+    return 1 if failures else 0
+
+
 def compute() -> dict[str, dict[str, object]]:
     """Fingerprints of every case, by name."""
     return {name: fingerprint(p, lay) for name, p, lay in cases()}
@@ -97,7 +186,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--record", action="store_true", help="write the store instead of comparing"
     )
+    parser.add_argument("--dump", type=Path, metavar="DIR", help="save events and positions")
+    parser.add_argument(
+        "--against", type=Path, metavar="DIR", help="compare with a --dump (same model)"
+    )
     args = parser.parse_args(argv)
+    if args.dump is not None:
+        print(f"dumped {dump(args.dump)} runs in {args.dump}")
+        return 0
+    if args.against is not None:
+        return against(args.against)
     new = compute()
     if args.record:
         STORE.write_text(json.dumps(new, indent=1, sort_keys=True) + "\n")

@@ -5,6 +5,11 @@ local-left edge, y forward) and asks this module vectorised questions:
 distances to obstacles, line of sight between robots, the contour a
 wall-following robot moves along, and when a formation in steady motion will
 first come within sensing range of an obstacle.
+
+The answers come from compiled kernels (:mod:`~covproof.model.kernels`,
+loaded through :mod:`~covproof.model.compiled`) on an
+:class:`~covproof.model.obstacles.ObstacleTable`; the shapely polygons stay
+for the callers that read bounds and centroids, and to draw the contours.
 """
 
 from __future__ import annotations
@@ -15,6 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from shapely.geometry import LinearRing, Polygon
+
+from covproof.model.compiled import kernels
+from covproof.model.obstacles import ObstacleTable
 
 #: Segments of a quarter circle in buffered contours; vertices lie on the true
 #: offset curve, so polygon edges sit at most R (1 - cos(pi/32)) inside it.
@@ -31,14 +39,24 @@ class Contour:
     ring: LinearRing
     length: float
     offset: float
+    coords: np.ndarray  # the ring's vertices, first = last
+    cumulative: np.ndarray  # arc length at each vertex
+    kernels: object  # covproof.model.kernels
+
+    @classmethod
+    def of_ring(cls, ring: LinearRing, offset: float, base: object) -> Contour:
+        coords = np.ascontiguousarray(ring.coords, dtype=float)
+        steps = np.hypot(*np.diff(coords, axis=0).T)
+        cumulative = np.concatenate(([0.0], np.cumsum(steps)))
+        return cls(ring, float(ring.length), offset, coords, cumulative, base)
 
     def locate(self, point: np.ndarray) -> float:
-        return float(shapely.line_locate_point(self.ring, shapely.points(point)))
+        x, y = np.asarray(point, dtype=float).reshape(-1)[:2]
+        return float(self.kernels.ring_locate(self.coords, self.cumulative, x, y))
 
     def point_at(self, s: float) -> np.ndarray:
-        return np.asarray(
-            shapely.get_coordinates(shapely.line_interpolate_point(self.ring, s % self.length))[0]
-        )
+        at = min(max(s % self.length, 0.0), self.length)
+        return np.array(self.kernels.ring_point_at(self.coords, self.cumulative, at))
 
     def tangent_at(self, s: float, direction: int, ds: float = 0.05) -> np.ndarray:
         """Unit tangent at arc length ``s`` for travel ``direction`` (+1 CCW, -1 CW)."""
@@ -66,9 +84,8 @@ class World:
         self.n = len(obstacles)
         self.robot_radius = robot_radius
         self.offset = robot_radius + clearance
-        self.tree = shapely.STRtree(self.obstacles) if self.n else None
-        for geom in self.obstacles:
-            shapely.prepare(geom)
+        self.table = ObstacleTable.from_polygons(list(obstacles))
+        self.kernels, self.jump_kernels = kernels()
         self.max_y = np.array([g.bounds[3] for g in obstacles]) if self.n else np.empty(0)
         self.centroids = (
             shapely.get_coordinates(shapely.centroid(self.obstacles))
@@ -87,25 +104,18 @@ class World:
         that only compare against a threshold pass it: the index then prunes
         far obstacles, ten times faster when none is near).
         """
-        pts = shapely.points(np.asarray(points, dtype=float))
-        dist = np.full(len(pts), np.inf)
-        idx = np.full(len(pts), -1, dtype=np.int64)
-        if self.tree is None:
-            return dist, idx
-        reach = None if math.isinf(within) else within * (1 + 1e-9) + 1e-9
-        (p_idx, o_idx), d = self.tree.query_nearest(
-            pts, return_distance=True, all_matches=False, max_distance=reach
-        )
-        dist[p_idx] = d
-        idx[p_idx] = o_idx
-        return dist, idx
+        pts = as_points(points)
+        if self.n == 0:
+            return np.full(len(pts), np.inf), np.full(len(pts), -1, dtype=np.int64)
+        reach = math.inf if math.isinf(within) else within * (1 + 1e-9) + 1e-9
+        t = self.table
+        return self.kernels.nearest_obstacles(pts, t.verts, t.counts, t.boxes, reach)
 
     def nearest_points(self, points: np.ndarray, obstacle_idx: np.ndarray) -> np.ndarray:
         """The point of obstacle ``obstacle_idx[i]`` nearest to ``points[i]``."""
-        pts = shapely.points(np.asarray(points, dtype=float))
-        near = shapely.shortest_line(self.obstacles[obstacle_idx], pts)
-        coords = shapely.get_coordinates(near).reshape(-1, 2, 2)
-        return coords[:, 0, :]
+        which = np.ascontiguousarray(obstacle_idx, dtype=np.int64)
+        t = self.table
+        return self.kernels.nearest_boundary_points(as_points(points), which, t.verts, t.counts)
 
     def blocked_segments(
         self, a: np.ndarray, b: np.ndarray, buffer: float = 0.0
@@ -115,19 +125,11 @@ class World:
         Returns a boolean mask and, for blocked segments, one obstacle index
         (the first found; -1 where free). ``buffer = 0`` is line of sight.
         """
-        m = len(a)
-        mask = np.zeros(m, dtype=bool)
-        which = np.full(m, -1, dtype=np.int64)
-        if self.tree is None or m == 0:
-            return mask, which
-        segs = shapely.linestrings(np.stack([a, b], axis=1))
-        if buffer > 0.0:
-            seg_i, ob_i = self.tree.query(segs, predicate="dwithin", distance=buffer)
-        else:
-            seg_i, ob_i = self.tree.query(segs, predicate="intersects")
-        mask[seg_i] = True
-        which[seg_i[::-1]] = ob_i[::-1]  # keep the first hit per segment
-        return mask, which
+        a, b = as_points(a), as_points(b)
+        if self.n == 0 or len(a) == 0:
+            return np.zeros(len(a), dtype=bool), np.full(len(a), -1, dtype=np.int64)
+        t = self.table
+        return self.kernels.blocked_segments(a, b, t.verts, t.counts, t.boxes, float(buffer))
 
     # -- wall following ------------------------------------------------------------
     def contour(self, index: int) -> Contour:
@@ -136,7 +138,7 @@ class World:
         if c is None:
             poly = shapely.buffer(self.obstacles[index], self.offset, quad_segs=QUAD_SEGS)
             ring = shapely.geometry.polygon.orient(poly, 1.0).exterior
-            c = Contour(ring=LinearRing(ring.coords), length=float(ring.length), offset=self.offset)
+            c = Contour.of_ring(LinearRing(ring.coords), self.offset, self.kernels)
             self._contours[index] = c
         return c
 
@@ -148,26 +150,20 @@ class World:
         covers the inscribed buffer polygon, so the answer is never late.
         Returns ``inf`` if no point comes that close within ``travel``.
         """
-        if self.tree is None or travel <= 0.0:
+        if self.n == 0 or travel <= 0.0:
             return math.inf
-        pts = np.asarray(points, dtype=float)
-        ends = pts + np.array([0.0, travel])
-        margin = 0.02 * distance + 1e-6
-        seg_i, ob_i = self.tree.query(
-            shapely.linestrings(np.stack([pts, ends], axis=1)),
-            predicate="dwithin",
-            distance=distance + margin,
+        t = self.table
+        return float(
+            self.jump_kernels.first_approach(
+                as_points(points),
+                float(travel),
+                float(distance),
+                t.verts,
+                t.counts,
+                t.boxes,
+                QUAD_SEGS,
+            )
         )
-        if len(seg_i) == 0:
-            return math.inf
-        zones = shapely.buffer(self.obstacles[ob_i], distance + margin, quad_segs=QUAD_SEGS)
-        segs = shapely.linestrings(np.stack([pts[seg_i], ends[seg_i]], axis=1))
-        hits = shapely.intersection(segs, zones)
-        miny = shapely.bounds(hits)[:, 1]
-        ok = ~np.isnan(miny)
-        if not ok.any():
-            return math.inf
-        return float(max(0.0, np.min(miny[ok] - pts[seg_i][ok, 1])))
 
     def first_link_change(
         self,
@@ -193,45 +189,24 @@ class World:
         and for blocked links only the longest single covering interval
         counts. Returns ``inf`` if nothing changes within ``travel``.
         """
-        if self.tree is None or travel <= 0.0 or len(a) == 0:
+        if self.n == 0 or travel <= 0.0 or len(a) == 0:
             return math.inf
-        a = np.asarray(a, dtype=float)
-        b = np.asarray(b, dtype=float)
-        reach = wobble * 1.01 + 1e-9 if wobble > 0.0 else 0.0
-        lo = np.minimum(a, b) - reach
-        hi = np.maximum(a, b) + (reach, travel + reach)
-        link_i, ob_i = self.tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-        if len(link_i) == 0:
-            return math.inf
-        obstacles = self.obstacles[ob_i]
-        if reach > 0.0:
-            # Clear links watch the obstacle grown by the wobble, blocked ones
-            # the obstacle shrunk by it (which may vanish: then no cover).
-            was = blocked[link_i]
-            obstacles = obstacles.copy()
-            obstacles[~was] = shapely.buffer(obstacles[~was], reach, quad_segs=QUAD_SEGS)
-            obstacles[was] = shapely.buffer(obstacles[was], -reach)
-        coords, which = shapely.get_coordinates(obstacles, return_index=True)
-        shifted = np.concatenate([coords - a[link_i][which], coords - b[link_i][which]])
-        owner = np.concatenate([which, which])
-        order = np.argsort(owner, kind="stable")  # multipoints wants sorted indices
-        # One hull per (link, obstacle) pair; a shrunk obstacle that vanished
-        # leaves None (no cover), which the ray below misses.
-        points = shapely.multipoints(
-            shifted[order], indices=owner[order], out=np.empty(len(link_i), dtype=object)
+        t = self.table
+        return float(
+            self.jump_kernels.first_link_change(
+                as_points(a),
+                as_points(b),
+                np.ascontiguousarray(blocked, dtype=np.bool_),
+                float(travel),
+                float(wobble),
+                t.verts,
+                t.counts,
+                t.boxes,
+                QUAD_SEGS,
+            )
         )
-        hulls = shapely.convex_hull(points)
-        ray = shapely.linestrings([[0.0, -1.0], [0.0, travel + 1.0]])
-        span = shapely.bounds(shapely.intersection(hulls, ray))  # nan where the ray misses
-        start, end = span[:, 1], span[:, 3]
-        hit = ~np.isnan(start)
-        was = blocked[link_i]
-        # Clear links: the first touch ahead. Blocked ones: the end of a cover of t = 0.
-        touch = np.where(hit & ~was & (end >= 0.0), np.maximum(start, 0.0), math.inf)
-        covering = hit & was & (start <= 0.0) & (end >= 0.0)
-        cover_end = np.full(len(a), -math.inf)
-        np.maximum.at(cover_end, link_i[covering], end[covering])
-        result = float(touch.min(initial=math.inf))
-        if blocked.any():
-            result = min(result, float(np.maximum(cover_end[blocked], 0.0).min()))
-        return result
+
+
+def as_points(points: np.ndarray) -> np.ndarray:
+    """``points`` as a C-contiguous float64 (m, 2) array (the kernels' one signature)."""
+    return np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 2))
