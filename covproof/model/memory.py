@@ -25,15 +25,12 @@ def is_in_range(dist: np.ndarray, s_r: float) -> np.ndarray:
 
 
 def sense_links(pos: np.ndarray, world: World, s_r: float) -> np.ndarray:
-    """``seen[i, j]``: robots i and j sense each other (range s_r, line of sight)."""
-    diff = pos[:, None, :] - pos[None, :, :]
-    i, j = np.nonzero(np.triu(is_in_range(np.hypot(diff[..., 0], diff[..., 1]), s_r), 1))
-    blocked, _ = world.blocked_segments(pos[i], pos[j])
-    seen = np.zeros((len(pos), len(pos)), dtype=bool)
-    ok = ~blocked
-    seen[i[ok], j[ok]] = True
-    seen |= seen.T
-    return seen
+    """``seen[i, j]``: robots i and j sense each other (range s_r, line of sight).
+
+    One compiled call (:meth:`World.sensed_links`): pairs in range found by a
+    sort along x, not all N^2 pairs, then line of sight for those.
+    """
+    return world.sensed_links(pos, s_r)
 
 
 def components(adjacency: np.ndarray) -> list[np.ndarray]:

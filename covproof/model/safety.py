@@ -27,8 +27,8 @@ def make_safe(pos: np.ndarray, moves: np.ndarray, world: World, p: Params) -> np
     # Only pairs that start closer than the gap plus both robots' longest moves
     # can meet within this period; usually there are none. Moves only shrink
     # below, so these candidate pairs stay the only ones to watch.
-    diff = pos[:, None, :] - pos[None, :, :]
-    ci, cj = np.nonzero(np.triu(np.hypot(diff[..., 0], diff[..., 1]) < gap + 2 * cap, 1))
+    # (A pair exactly at the reach cannot come within the gap: keeping it is harmless.)
+    ci, cj = world.pairs_within(pos, gap + 2 * cap)
     if len(ci) == 0:
         hit, _ = world.blocked_segments(pos, pos + moves, buffer=clear)
         moves[hit] = 0.0

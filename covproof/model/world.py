@@ -131,6 +131,16 @@ class World:
         t = self.table
         return self.kernels.blocked_segments(a, b, t.verts, t.counts, t.boxes, float(buffer))
 
+    # -- robots ----------------------------------------------------------------------
+    def sensed_links(self, pos: np.ndarray, s_r: float) -> np.ndarray:
+        """``seen[i, j]``: robots i and j within ``s_r`` (closed, relative 1e-9) and in sight."""
+        t = self.table
+        return self.kernels.sensed_links(as_points(pos), t.verts, t.counts, t.boxes, float(s_r))
+
+    def pairs_within(self, pos: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+        """Robot pairs i < j at most ``reach`` apart, in row-major (i, j) order."""
+        return self.kernels.pairs_within(as_points(pos), float(reach))
+
     # -- wall following ------------------------------------------------------------
     def contour(self, index: int) -> Contour:
         """The offset contour of obstacle ``index`` (cached)."""
