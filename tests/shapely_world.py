@@ -1,10 +1,9 @@
-"""What robots can sense, in one strip's local frame, computed for all robots at once.
+"""The engine's World as it was before the compiled kernels: the shapely reference.
 
-The engine turns the layout into the current strip's frame (x across from the
-local-left edge, y forward) and asks this module vectorised questions:
-distances to obstacles, line of sight between robots, the contour a
-wall-following robot moves along, and when a formation in steady motion will
-first come within sensing range of an obstacle.
+``tests/test_kernels.py`` checks every kernel-backed method of
+:class:`covproof.model.world.World` against this class (the code of
+``covproof/model/world.py`` at 287cc2f, unchanged but for this docstring)
+on the calls a real run makes and on generated polygons.
 """
 
 from __future__ import annotations

@@ -117,7 +117,11 @@ def warm_up(base: ModuleType, jump: ModuleType, stream: TextIO | None) -> float:
     cum = np.array([0.0, 1.0, 2.0, 2.0 + 2**0.5])
     base.ring_locate(ring, cum, 0.5, 0.5)
     base.ring_point_at(ring, cum, 0.5)
-    jump.first_approach(pts, 5.0, 1.0, verts, counts, boxes, 8)
+    rings = np.array([[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]]])
+    ring_counts = np.array([5], dtype=np.int64)
+    jump.first_approach(pts, 5.0, 1.0, verts, counts, boxes, rings, ring_counts, 8)
     blocked = np.array([True, False])
-    jump.first_link_change(pts, pts[::-1].copy(), blocked, 5.0, 0.1, verts, counts, boxes, 8)
+    jump.first_link_change(
+        pts, pts[::-1].copy(), blocked, 5.0, 0.1, verts, counts, boxes, rings, ring_counts, 8
+    )
     return time.perf_counter() - start

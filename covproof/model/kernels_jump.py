@@ -19,51 +19,185 @@ import math
 import numpy as np
 from numba import njit
 
-from covproof.model.kernels import box_gap
+from covproof.model.kernels import box_gap, orient, point_segment_distance
 
 
 @njit(cache=True)
-def grown_polygon(verts, count, r, quad_segs):
-    """The round-join buffer of the convex CCW polygon ``verts[:count]`` by ``r`` > 0."""
+def is_ccw_ring(ring, count):
+    """Whether the closed ring ``ring[:count]`` runs counter-clockwise."""
+    area = 0.0
+    for i in range(count - 1):
+        area += ring[i, 0] * ring[i + 1, 1] - ring[i + 1, 0] * ring[i, 1]
+    return area > 0.0
+
+
+@njit(cache=True)
+def offset_segment(ax, ay, bx, by, side, r):
+    """GEOS's offset of the segment a-b by ``r`` to the left (side 1) or right (side -1)."""
+    dx, dy = bx - ax, by - ay
+    length = math.sqrt(dx * dx + dy * dy)
+    if length == 0.0:  # an edge too short to square (below 1e-154 m): no direction
+        return ax, ay, bx, by
+    ux, uy = side * r * dx / length, side * r * dy / length
+    return ax - uy, ay + ux, bx - uy, by + ux
+
+
+@njit(cache=True)
+def add_point(out, m, x, y, min_gap):
+    """Append (x, y) unless it is within ``min_gap`` of the last point; the new count."""
+    if m > 0 and math.hypot(x - out[m - 1, 0], y - out[m - 1, 1]) < min_gap:
+        return m
+    out[m, 0], out[m, 1] = x, y
+    return m + 1
+
+
+@njit(cache=True)
+def grown_polygon(ring, count, r, quad_segs):
+    """GEOS's round-join ``buffer(polygon, r)``, r > 0, of the stored exterior ``ring[:count]``.
+
+    The offset curve as GEOS 3.14 draws it before noding (for a convex
+    polygon it is the buffer): shallow concavities simplified away, the ring
+    walked in stored order, each outside corner joined by the offset ends and
+    ``round(turn / (pi / 2 / quad_segs))`` equal arc steps (no arc where the
+    ends are closer than r / 1000), points closer than r / 10^4 merged.
+    """
+    ccw = is_ccw_ring(ring, count)
+    side = -1 if ccw else 1
+    simp = geos_simplified(ring, count, 0.01 * r, side)
+    n = simp.shape[0] - 1
     quantum = math.pi / 2.0 / quad_segs
-    out = np.empty((3 * count + 4 * quad_segs + 4, 2))
+    out = np.empty((n * (4 * quad_segs + 8) + 8, 2))
     m = 0
-    for i in range(count):
-        prev = verts[(i - 1) % count]
-        v = verts[i]
-        nxt = verts[(i + 1) % count]
-        dx0, dy0 = v[0] - prev[0], v[1] - prev[1]
-        dx1, dy1 = nxt[0] - v[0], nxt[1] - v[1]
-        l0, l1 = math.hypot(dx0, dy0), math.hypot(dx1, dy1)
-        # outward normals of a counter-clockwise ring
-        start = math.atan2(-dx0 / l0, dy0 / l0)
-        end = math.atan2(-dx1 / l1, dy1 / l1)
-        out[m, 0], out[m, 1] = v[0] + r * dy0 / l0, v[1] - r * dx0 / l0
-        m += 1
-        ex, ey = v[0] + r * dy1 / l1, v[1] - r * dx1 / l1
-        # GEOS: a straight (or inward) corner, or offset ends closer than
-        # r / 1000, gets no arc and only the first end.
-        straight = dx0 * dy1 - dy0 * dx1 <= 0.0
-        if straight or math.hypot(ex - out[m - 1, 0], ey - out[m - 1, 1]) < r * 1e-3:
+    min_gap = r * 1e-4
+    s1x, s1y, s2x, s2y = simp[n - 1, 0], simp[n - 1, 1], simp[0, 0], simp[0, 1]
+    for i in range(1, n + 1):
+        px, py = simp[i, 0], simp[i, 1]
+        if px == s2x and py == s2y:
             continue
-        if start >= end:
-            start -= 2.0 * math.pi
-        total = end - start
-        steps = int(total / quantum + 0.5)
-        if steps >= 1:
-            inc = total / steps
-            for k in range(1, steps):
-                angle = start + k * inc
-                out[m, 0], out[m, 1] = v[0] + r * math.cos(angle), v[1] + r * math.sin(angle)
-                m += 1
-        out[m, 0], out[m, 1] = v[0] + r * dy1 / l1, v[1] - r * dx1 / l1
-        m += 1
-    return out[:m]
+        s0x, s0y, s1x, s1y, s2x, s2y = s1x, s1y, s2x, s2y, px, py
+        b0x, b0y, e0x, e0y = offset_segment(s0x, s0y, s1x, s1y, side, r)
+        b1x, b1y, e1x, e1y = offset_segment(s1x, s1y, s2x, s2y, side, r)
+        turn = orient(s0x, s0y, s1x, s1y, s2x, s2y)
+        if turn == 0.0:
+            continue
+        if (turn < 0.0) == (side == 1):  # outside turn
+            if math.hypot(e0x - b1x, e0y - b1y) < r * 1e-3:
+                m = add_point(out, m, e0x, e0y, min_gap)
+                continue
+            if i != 1:
+                m = add_point(out, m, e0x, e0y, min_gap)
+            start = math.atan2(e0y - s1y, e0x - s1x)
+            end = math.atan2(b1y - s1y, b1x - s1x)
+            if turn < 0.0:
+                if start <= end:
+                    start += 2.0 * math.pi
+            elif start >= end:
+                start -= 2.0 * math.pi
+            m = add_point(out, m, e0x, e0y, min_gap)
+            total = abs(start - end)
+            steps = int(total / quantum + 0.5)
+            if steps >= 1:
+                inc = total / steps
+                sign = -1.0 if turn < 0.0 else 1.0
+                for k in range(steps):
+                    angle = start + sign * k * inc
+                    m = add_point(
+                        out, m, s1x + r * math.cos(angle), s1y + r * math.sin(angle), min_gap
+                    )
+            m = add_point(out, m, b1x, b1y, min_gap)
+        else:
+            # inside turn (a concavity too deep to simplify): where the offsets meet
+            den = (e0x - b0x) * (e1y - b1y) - (e0y - b0y) * (e1x - b1x)
+            if den != 0.0:
+                t = ((b1x - b0x) * (e1y - b1y) - (b1y - b0y) * (e1x - b1x)) / den
+                m = add_point(out, m, b0x + t * (e0x - b0x), b0y + t * (e0y - b0y), min_gap)
+            else:
+                m = add_point(out, m, e0x, e0y, min_gap)
+    return out[:m].copy()
 
 
 @njit(cache=True)
-def shrunk_polygon(verts, count, r):
-    """The convex CCW polygon ``verts[:count]`` eroded by ``r`` > 0 (maybe empty)."""
+def is_shallow(px, py, ax, ay, bx, by, tol):
+    """GEOS's test: the point within ``tol`` of the segment a-b."""
+    return point_segment_distance(px, py, ax, ay, bx, by) < tol
+
+
+@njit(cache=True)
+def geos_simplified(ring, count, tol, side):
+    """The stored ring ``ring[:count]`` (closed) after GEOS's buffer-input simplification.
+
+    GEOS (``BufferInputLineSimplifier``) deletes, in stored order and until
+    nothing changes, a vertex that turns towards ``side`` (1: left, -1:
+    right), lies within ``tol`` of the chord of its neighbours, and whose
+    incoming edge is shorter than ``tol`` (GEOS's sampled test as GEOS calls
+    it); the first two vertices and the last are never deleted.
+    """
+    deleted = np.zeros(count, dtype=np.bool_)
+    changed = True
+    while changed:
+        changed = False
+        index = 1
+        mid = next_kept(deleted, index)
+        last = next_kept(deleted, mid)
+        while last < count:
+            p0, p1, p2 = ring[index], ring[mid], ring[last]
+            turn = orient(p0[0], p0[1], p1[0], p1[1], p2[0], p2[1])
+            gone = False
+            if (
+                turn * side > 0.0
+                and is_shallow(p1[0], p1[1], p0[0], p0[1], p2[0], p2[1], tol)
+                and is_shallow_sampled(ring, index, mid, last, tol)
+            ):
+                deleted[mid] = True
+                gone = True
+                changed = True
+            index = last if gone else mid
+            mid = next_kept(deleted, index)
+            last = next_kept(deleted, mid)
+    kept = np.empty((count, 2))
+    k = 0
+    for i in range(count):
+        if not deleted[i]:
+            kept[k] = ring[i]
+            k += 1
+    return kept[:k].copy()
+
+
+@njit(cache=True)
+def next_kept(deleted, index):
+    nxt = index + 1
+    while nxt < deleted.shape[0] and deleted[nxt]:
+        nxt += 1
+    return nxt
+
+
+@njit(cache=True)
+def is_shallow_sampled(ring, i0, i1, i2, tol):
+    """GEOS's sampled test, as GEOS calls it: the middle vertex near p0-ring[i], i0 <= i < i2."""
+    p0 = ring[i0]
+    p1 = ring[i1]
+    inc = max((i2 - i0) // 10, 1)
+    for i in range(i0, i2, inc):
+        if not is_shallow(p1[0], p1[1], p0[0], p0[1], ring[i, 0], ring[i, 1], tol):
+            return False
+    return True
+
+
+@njit(cache=True)
+def shrunk_polygon(ring, ring_count, r):
+    """The polygon with stored exterior ``ring[:ring_count]`` eroded by ``r`` > 0 as GEOS does it.
+
+    GEOS's simplification first (:func:`geos_simplified`), then the exact
+    erosion of that convex polygon: the intersection of its edges' inward
+    half planes (maybe empty).
+    """
+    ccw = is_ccw_ring(ring, ring_count)
+    # GEOS buffers a negative distance on the right, and a CCW ring mirrored.
+    closed = geos_simplified(ring, ring_count, 0.01 * r, 1 if ccw else -1)
+    verts = closed[:-1].copy() if ccw else closed[::-1][:-1].copy()
+    count = verts.shape[0]
+    if count < 3:
+        return np.empty((0, 2))
     poly = verts[:count].copy()
     for i in range(count):
         ax, ay = verts[i, 0], verts[i, 1]
@@ -114,7 +248,7 @@ def vertical_span(poly, x):
 
 
 @njit(cache=True)
-def first_approach(points, travel, distance, verts, counts, boxes, quad_segs):
+def first_approach(points, travel, distance, verts, counts, boxes, rings, ring_counts, quad_segs):
     """Smallest forward travel (+y) after which some point comes within ``distance``.
 
     The obstacles are grown by ``distance`` plus the margin of
@@ -131,7 +265,7 @@ def first_approach(points, travel, distance, verts, counts, boxes, quad_segs):
             if box_gap(px, py, px, py + travel, boxes[o]) > r:
                 continue
             if zone.shape[0] == 0:
-                zone = grown_polygon(verts[o], counts[o], r, quad_segs)
+                zone = grown_polygon(rings[o], ring_counts[o], r, quad_segs)
             lo, hi = vertical_span(zone, px)
             if math.isnan(lo) or hi < py or lo > py + travel:
                 continue
@@ -197,7 +331,9 @@ def link_cover(poly, ax, ay, bx, by, travel):
 
 
 @njit(cache=True)
-def first_link_change(a, b, blocked, travel, wobble, verts, counts, boxes, quad_segs):
+def first_link_change(
+    a, b, blocked, travel, wobble, verts, counts, boxes, rings, ring_counts, quad_segs
+):
     """Smallest forward travel after which some link a[k]-b[k] may change sight.
 
     The kernel of :meth:`World.first_link_change` (which explains the rule).
@@ -216,9 +352,9 @@ def first_link_change(a, b, blocked, travel, wobble, verts, counts, boxes, quad_
             poly = verts[o, : counts[o]].copy()
             if reach > 0.0:
                 if blocked[k]:
-                    poly = shrunk_polygon(verts[o], counts[o], reach)
+                    poly = shrunk_polygon(rings[o], ring_counts[o], reach)
                 else:
-                    poly = grown_polygon(verts[o], counts[o], reach, quad_segs)
+                    poly = grown_polygon(rings[o], ring_counts[o], reach, quad_segs)
             start, end = link_cover(poly, ax, ay, bx, by, travel)
             if math.isnan(start):
                 continue

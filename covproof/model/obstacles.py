@@ -27,11 +27,17 @@ class ObstacleTable:
         ``(n,)`` int64 vertex counts.
     boxes
         ``(n, 4)`` float64 bounding boxes ``(minx, miny, maxx, maxy)``.
+    rings, ring_counts
+        The exteriors as stored (closed, the stored orientation and first
+        vertex, repeated vertices removed), padded: GEOS's buffer depends on
+        that order, and the jump kernels reproduce it.
     """
 
     verts: np.ndarray
     counts: np.ndarray
     boxes: np.ndarray
+    rings: np.ndarray
+    ring_counts: np.ndarray
 
     @classmethod
     def from_polygons(cls, polygons: list[Polygon]) -> ObstacleTable:
@@ -47,7 +53,14 @@ class ObstacleTable:
             if polygons
             else np.empty((0, 4))
         )
-        return cls(verts=verts, counts=counts, boxes=boxes)
+        stored = [stored_ring(poly) for poly in polygons]
+        ring_width = max((len(r) for r in stored), default=1)
+        rings = np.zeros((len(stored), ring_width, 2))
+        for o, ring in enumerate(stored):
+            rings[o, : len(ring)] = ring
+            rings[o, len(ring) :] = ring[-1]
+        ring_counts = np.array([len(r) for r in stored], dtype=np.int64)
+        return cls(verts, counts, boxes, rings, ring_counts)
 
     @property
     def n(self) -> int:
@@ -63,3 +76,11 @@ def ccw_ring(poly: Polygon) -> np.ndarray:
     if len(ring) > 1 and np.array_equal(ring[0], ring[-1]):
         ring = ring[:-1]
     return np.ascontiguousarray(ring)
+
+
+def stored_ring(poly: Polygon) -> np.ndarray:
+    """The exterior of ``poly`` as stored, closed, without repeated vertices."""
+    ring = np.asarray(poly.exterior.coords, dtype=float)
+    keep = np.ones(len(ring), dtype=bool)
+    keep[1:] = np.any(ring[1:] != ring[:-1], axis=1)
+    return np.ascontiguousarray(ring[keep])

@@ -171,6 +171,8 @@ class World:
                 t.verts,
                 t.counts,
                 t.boxes,
+                t.rings,
+                t.ring_counts,
                 QUAD_SEGS,
             )
         )
@@ -212,6 +214,8 @@ class World:
                 t.verts,
                 t.counts,
                 t.boxes,
+                t.rings,
+                t.ring_counts,
                 QUAD_SEGS,
             )
         )
