@@ -2,7 +2,8 @@
 
 ``tests/test_kernels.py`` checks every kernel-backed method of
 :class:`covproof.model.world.World` against this class (the code of
-``covproof/model/world.py`` at 287cc2f, unchanged but for this docstring)
+``covproof/model/world.py`` at 287cc2f, unchanged but for this docstring and
+:meth:`World.sensed_links`, which is ``memory.sense_links`` of 287cc2f)
 on the calls a real run makes and on generated polygons.
 """
 
@@ -234,3 +235,19 @@ class World:
         if blocked.any():
             result = min(result, float(np.maximum(cover_end[blocked], 0.0).min()))
         return result
+
+
+def sensed_links(self: World, pos: np.ndarray, s_r: float) -> np.ndarray:
+    """``seen[i, j]`` as ``covproof.model.memory.sense_links`` computed it at 287cc2f."""
+    diff = pos[:, None, :] - pos[None, :, :]
+    dist = np.hypot(diff[..., 0], diff[..., 1])
+    i, j = np.nonzero(np.triu(dist <= s_r * (1 + 1e-9), 1))
+    blocked, _ = self.blocked_segments(pos[i], pos[j])
+    seen = np.zeros((len(pos), len(pos)), dtype=bool)
+    ok = ~blocked
+    seen[i[ok], j[ok]] = True
+    seen |= seen.T
+    return seen
+
+
+World.sensed_links = sensed_links

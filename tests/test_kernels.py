@@ -120,14 +120,7 @@ class Shadow:
         assert got == ref or abs(got - ref) <= TOL, (got, ref)
 
     def check_sensed_links(self, world, got, pos, s_r):
-        from covproof.model.memory import is_in_range
-
-        diff = pos[:, None, :] - pos[None, :, :]
-        i, j = np.nonzero(np.triu(is_in_range(np.hypot(diff[..., 0], diff[..., 1]), s_r), 1))
-        blocked, _ = world.reference.blocked_segments(pos[i], pos[j])
-        ref = np.zeros_like(got)
-        ref[i[~blocked], j[~blocked]] = True
-        assert np.array_equal(got, ref | ref.T)
+        assert np.array_equal(got, world.reference.sensed_links(pos, s_r))
 
     def check_contour(self, world, got, index):
         ref = world.reference.contour(index)
