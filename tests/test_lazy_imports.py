@@ -1,5 +1,7 @@
 """Heavy optional libraries load only for the commands that use them (issue 12).
 
+numba loads only when the engine first builds a World, not on import.
+
 Each command runs in a fresh interpreter (``clikit.loaded_modules``), which
 then reports which of the heavy modules ended up in ``sys.modules``.
 """
@@ -13,8 +15,20 @@ from pathlib import Path
 import pytest
 from clikit import loaded_modules
 
-#: Never needed to simulate a layout or check a trace.
-NOT_FOR_RUNS = ("cvxpy", "scipy", "sympy", "hypothesis", "dask", "pyproj", "jinja2")
+#: Never needed to simulate a layout or check a trace. (numba itself imports
+#: scipy and probes scipy.linalg for BLAS when its compiler starts, so only
+#: the heavy scipy modules that cvxpy pulls in count here.)
+NOT_FOR_RUNS = (
+    "cvxpy",
+    "scipy.stats",
+    "scipy.sparse",
+    "scipy.optimize",
+    "sympy",
+    "hypothesis",
+    "dask",
+    "pyproj",
+    "jinja2",
+)
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +53,15 @@ def trace_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_import_covproof_loads_no_optional_library() -> None:
     code = f"import sys, covproof; print([m for m in {NOT_FOR_RUNS + ('rich', 'click')!r} if m in sys.modules])"
+    done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    assert done.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("module", ["covproof", "covproof.model", "covproof.cli.simulate"])
+def test_importing_the_model_does_not_load_numba(module: str) -> None:
+    # numba (0.6 s to import, more to start its compiler) loads with the first World.
+    heavy = ("numba", "llvmlite", "scipy")
+    code = f"import sys, {module}; print([m for m in {heavy!r} if m in sys.modules])"
     done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     assert done.stdout.strip() == "[]"
 

@@ -353,6 +353,11 @@ class LocalExecutor:
             raise InputError("--jobs", f"{jobs} worker processes", fix="use --jobs 1 or more")
         self.workers = jobs
         self.memory_mb = memory_mb
+        # Compile the engine here, once, if the cache lacks it: spawned
+        # workers then only load it instead of each compiling for seconds.
+        from covproof.model import prepare_engine
+
+        prepare_engine()
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:

@@ -7,7 +7,10 @@ sample, and the events), through :func:`simulate`.
 Open :mod:`covproof.model.engine` first: it runs the strips, steps or jumps
 the control periods and records the trace. The rest, bottom up:
 
-- :mod:`~covproof.model.world`: what can be sensed (obstacles, line of sight, contours);
+- :mod:`~covproof.model.world`: what can be sensed (obstacles, line of sight, contours),
+  answered by compiled kernels (:mod:`~covproof.model.kernels`,
+  :mod:`~covproof.model.kernels_jump`) on an :class:`~covproof.model.obstacles.ObstacleTable`,
+  loaded by :mod:`~covproof.model.compiled` (cache folder, the announced first compile);
 - :mod:`~covproof.model.formation`: strips and the preferred zigzag;
 - :mod:`~covproof.model.groups`: splits, subgroups and roles from shared facts;
 - :mod:`~covproof.model.memory`: what each robot has heard of the others;
@@ -62,9 +65,23 @@ __all__ = [
     "nested",
     "plan_strips",
     "preferred_formation",
+    "prepare_engine",
     "regular_polygon",
     "simulate",
     "slot_to_robot",
     "to_local",
     "to_world",
 ]
+
+
+def prepare_engine() -> bool:
+    """Compile the engine's kernels now if the cache lacks them (announced on stderr).
+
+    Returns whether it compiled. Call it before spawning processes that
+    simulate, so that each of them loads the cache instead of compiling.
+    """
+    import sys
+
+    from covproof.model.compiled import prepare
+
+    return prepare(sys.stderr)[2]

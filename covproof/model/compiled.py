@@ -80,17 +80,28 @@ def stamp_path(folder: Path) -> Path:
 
 def kernels() -> tuple[ModuleType, ModuleType]:
     """The kernel modules, compiled (announced once per machine) or loaded from cache."""
+    base, jump, _ = prepare(sys.stderr)
+    return base, jump
+
+
+def prepare(stream: TextIO | None) -> tuple[ModuleType, ModuleType, bool]:
+    """Make sure the cache holds every kernel; the modules, and whether this call compiled.
+
+    Compiling is announced on ``stream``. A campaign calls this before
+    spawning workers, so that they only load the cache.
+    """
     folder = cache_dir()
     from covproof.model import kernels as base
     from covproof.model import kernels_jump as jump
 
     stamp = stamp_path(folder)
-    if not stamp.exists():
-        warm_up(base, jump, sys.stderr)
-        # an unwritable cache only costs the next process a compile
-        with contextlib.suppress(OSError):
-            stamp.write_text(f"compiled {time.strftime('%Y-%m-%d %H:%M:%S')}\n")
-    return base, jump
+    if stamp.exists():
+        return base, jump, False
+    warm_up(base, jump, stream)
+    # an unwritable cache only costs the next process a compile
+    with contextlib.suppress(OSError):
+        stamp.write_text(f"compiled {time.strftime('%Y-%m-%d %H:%M:%S')}\n")
+    return base, jump, True
 
 
 def warm_up(base: ModuleType, jump: ModuleType, stream: TextIO | None) -> float:
