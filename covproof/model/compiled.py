@@ -123,6 +123,7 @@ def warm_up(base: ModuleType, jump: ModuleType, stream: TextIO | None) -> float:
     base.nearest_boundary_points(pts, idx, verts, counts)
     base.blocked_segments(pts, pts[::-1].copy(), verts, counts, boxes, 0.1)
     base.sensed_links(pts, verts, counts, boxes, 3.3)
+    base.sense_all(pts, verts, counts, boxes, 3.3)
     base.closest_approach(pts, pts, idx, idx)
     ring = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 0.0]])
     cum = np.array([0.0, 1.0, 2.0, 2.0 + 2**0.5])

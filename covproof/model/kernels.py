@@ -327,3 +327,22 @@ def ring_point_at(ring, cumulative, s):
                 ring[i, 1] + f * (ring[i + 1, 1] - ring[i, 1]),
             )
     return ring[last, 0], ring[last, 1]
+
+
+@njit(cache=True)
+def sense_all(pos, verts, counts, boxes, s_r):
+    """Everything every robot perceives in one call (see :func:`covproof.model.sensing.sense`).
+
+    Returns ``seen`` (N x N), the distance to and index of each robot's
+    nearest obstacle within ``s_r`` (inf and -1 where none) and the nearest
+    point of that obstacle (nan where none).
+    """
+    seen = sensed_links(pos, verts, counts, boxes, s_r)
+    dist, idx = nearest_obstacles(pos, verts, counts, boxes, s_r * (1 + 1e-9))
+    near = np.full((pos.shape[0], 2), np.nan)
+    found = np.nonzero(idx >= 0)[0]
+    if found.shape[0] > 0:
+        pts = nearest_boundary_points(pos[found], idx[found], verts, counts)
+        for k in range(found.shape[0]):
+            near[found[k]] = pts[k]
+    return seen, dist, idx, near
