@@ -177,7 +177,7 @@ def test_nearest_obstacle_and_point_agree_with_shapely(a, b, pts):
     t = table_of(a, b)
     pts = np.array(pts)
     dist, idx = BASE.nearest_obstacles(pts, t.verts, t.counts, t.boxes, math.inf)
-    near = BASE.nearest_boundary_points(pts, idx, t.verts, t.counts)
+    near = BASE.nearest_boundary_points(pts, idx, t.verts, t.counts, t.rings, t.ring_counts)
     for k, q in enumerate(pts):
         ref = min(shapely_distance(a, Point(q)), shapely_distance(b, Point(q)))
         assert abs(dist[k] - ref) <= TOL

@@ -31,14 +31,51 @@ BOX_SLACK = 1e-9
 # ----------------------------------------------------------------- scalar helpers
 @njit(cache=True)
 def point_segment_distance(px, py, ax, ay, bx, by):
-    """Distance from (px, py) to the segment a-b."""
+    """Distance from (px, py) to the segment a-b, computed as GEOS computes it.
+
+    (``Distance::pointToSegment``: the same operations in the same order, so
+    that distances, and the ties between them, round as in the shapely engine.)
+    """
+    if ax == bx and ay == by:
+        return math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+    len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
+    r = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / len2
+    if r <= 0.0:
+        return math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+    if r >= 1.0:
+        return math.sqrt((px - bx) * (px - bx) + (py - by) * (py - by))
+    s = ((ay - py) * (bx - ax) - (ax - px) * (by - ay)) / len2
+    return abs(s) * math.sqrt(len2)
+
+
+@njit(cache=True)
+def projection_factor(px, py, ax, ay, bx, by):
+    """GEOS's ``LineSegment::projectionFactor`` (0 and 1 exactly at the ends)."""
+    if px == ax and py == ay:
+        return 0.0
+    if px == bx and py == by:
+        return 1.0
     dx, dy = bx - ax, by - ay
-    den = dx * dx + dy * dy
-    t = 0.0
-    if den > 0.0:
-        t = ((px - ax) * dx + (py - ay) * dy) / den
-        t = min(1.0, max(0.0, t))
-    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
+    return ((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy)
+
+
+@njit(cache=True)
+def closest_point(px, py, ax, ay, bx, by):
+    """GEOS's ``LineSegment::closestPoint``: an end exactly, or the projection."""
+    f = projection_factor(px, py, ax, ay, bx, by)
+    if 0.0 < f < 1.0:
+        return ax + f * (bx - ax), ay + f * (by - ay)
+    d0 = math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+    d1 = math.sqrt((px - bx) * (px - bx) + (py - by) * (py - by))
+    if d0 < d1:
+        return ax, ay
+    return bx, by
+
+
+@njit(cache=True)
+def segment_length(ax, ay, bx, by):
+    """GEOS's ``Coordinate::distance``."""
+    return math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
 
 
 @njit(cache=True)
@@ -176,8 +213,12 @@ def nearest_obstacles(points, verts, counts, boxes, within):
 
 
 @njit(cache=True)
-def nearest_boundary_points(points, which, verts, counts):
-    """The point of obstacle ``which[k]`` nearest to ``points[k]`` (the point itself inside)."""
+def nearest_boundary_points(points, which, verts, counts, rings, ring_counts):
+    """The point of obstacle ``which[k]`` nearest to ``points[k]`` (the point itself inside).
+
+    As GEOS finds it: the first segment of the stored ring at the least
+    distance, and its closest point.
+    """
     m = points.shape[0]
     out = np.empty((m, 2))
     for k in range(m):
@@ -187,21 +228,13 @@ def nearest_boundary_points(points, which, verts, counts):
         if is_inside(px, py, verts[o], counts[o]):
             continue
         best = math.inf
-        c = counts[o]
-        j = c - 1
-        for i in range(c):
-            ax, ay = verts[o, j, 0], verts[o, j, 1]
-            dx, dy = verts[o, i, 0] - ax, verts[o, i, 1] - ay
-            den = dx * dx + dy * dy
-            t = 0.0
-            if den > 0.0:
-                t = min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / den))
-            qx, qy = ax + t * dx, ay + t * dy
-            d = math.hypot(px - qx, py - qy)
+        for i in range(ring_counts[o] - 1):
+            ax, ay = rings[o, i, 0], rings[o, i, 1]
+            bx, by = rings[o, i + 1, 0], rings[o, i + 1, 1]
+            d = point_segment_distance(px, py, ax, ay, bx, by)
             if d < best:
                 best = d
-                out[k, 0], out[k, 1] = qx, qy
-            j = i
+                out[k, 0], out[k, 1] = closest_point(px, py, ax, ay, bx, by)
     return out
 
 
@@ -293,44 +326,56 @@ def closest_approach(pos, moves, i, j):
 
 # ------------------------------------------------------------------- contours
 @njit(cache=True)
-def ring_locate(ring, cumulative, px, py):
+def ring_locate(ring, px, py):
     """Arc length along a closed ring (vertex rows, first = last) of its point nearest (px, py).
 
-    The first segment at the smallest distance wins, as in GEOS.
+    GEOS's ``LengthIndexOfPoint``: the first segment at the least distance,
+    measured from its start by the projection factor times its length.
     """
     best = math.inf
     where = 0.0
+    start = 0.0
     for i in range(ring.shape[0] - 1):
-        ax, ay = ring[i, 0], ring[i, 1]
-        dx, dy = ring[i + 1, 0] - ax, ring[i + 1, 1] - ay
-        den = dx * dx + dy * dy
-        t = 0.0
-        if den > 0.0:
-            t = min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / den))
-        d = math.hypot(px - (ax + t * dx), py - (ay + t * dy))
+        ax, ay, bx, by = ring[i, 0], ring[i, 1], ring[i + 1, 0], ring[i + 1, 1]
+        length = segment_length(ax, ay, bx, by)
+        d = point_segment_distance(px, py, ax, ay, bx, by)
+        f = projection_factor(px, py, ax, ay, bx, by)
+        if f <= 0.0:
+            measure = start
+        elif f <= 1.0:
+            measure = start + f * length
+        else:
+            measure = start + length
         if d < best:
             best = d
-            where = cumulative[i] + t * (cumulative[i + 1] - cumulative[i])
+            where = measure
+        start += length
     return where
 
 
 @njit(cache=True)
-def ring_point_at(ring, cumulative, s):
-    """The point at arc length ``s`` (0 <= s <= length) along a closed ring."""
+def ring_point_at(ring, s):
+    """The point at arc length ``s`` (0 <= s <= length) along a closed ring (GEOS's interpolation)."""
     last = ring.shape[0] - 1
+    if s <= 0.0:
+        return ring[0, 0], ring[0, 1]
+    total = 0.0
     for i in range(last):
-        seg = cumulative[i + 1] - cumulative[i]
-        if cumulative[i + 1] >= s and seg > 0.0:
-            f = (s - cumulative[i]) / seg
-            return (
-                ring[i, 0] + f * (ring[i + 1, 0] - ring[i, 0]),
-                ring[i, 1] + f * (ring[i + 1, 1] - ring[i, 1]),
-            )
+        ax, ay, bx, by = ring[i, 0], ring[i, 1], ring[i + 1, 0], ring[i + 1, 1]
+        length = segment_length(ax, ay, bx, by)
+        if total + length > s:
+            f = (s - total) / length
+            if f <= 0.0:
+                return ax, ay
+            if f >= 1.0:
+                return bx, by
+            return (bx - ax) * f + ax, (by - ay) * f + ay
+        total += length
     return ring[last, 0], ring[last, 1]
 
 
 @njit(cache=True)
-def sense_all(pos, verts, counts, boxes, s_r):
+def sense_all(pos, verts, counts, boxes, rings, ring_counts, s_r):
     """Everything every robot perceives in one call (see :func:`covproof.model.sensing.sense`).
 
     Returns ``seen`` (N x N), the distance to and index of each robot's
@@ -342,7 +387,7 @@ def sense_all(pos, verts, counts, boxes, s_r):
     near = np.full((pos.shape[0], 2), np.nan)
     found = np.nonzero(idx >= 0)[0]
     if found.shape[0] > 0:
-        pts = nearest_boundary_points(pos[found], idx[found], verts, counts)
+        pts = nearest_boundary_points(pos[found], idx[found], verts, counts, rings, ring_counts)
         for k in range(found.shape[0]):
             near[found[k]] = pts[k]
     return seen, dist, idx, near

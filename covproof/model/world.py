@@ -40,23 +40,20 @@ class Contour:
     length: float
     offset: float
     coords: np.ndarray  # the ring's vertices, first = last
-    cumulative: np.ndarray  # arc length at each vertex
     kernels: object  # covproof.model.kernels
 
     @classmethod
     def of_ring(cls, ring: LinearRing, offset: float, base: object) -> Contour:
         coords = np.ascontiguousarray(ring.coords, dtype=float)
-        steps = np.hypot(*np.diff(coords, axis=0).T)
-        cumulative = np.concatenate(([0.0], np.cumsum(steps)))
-        return cls(ring, float(ring.length), offset, coords, cumulative, base)
+        return cls(ring, float(ring.length), offset, coords, base)
 
     def locate(self, point: np.ndarray) -> float:
         x, y = np.asarray(point, dtype=float).reshape(-1)[:2]
-        return float(self.kernels.ring_locate(self.coords, self.cumulative, x, y))
+        return float(self.kernels.ring_locate(self.coords, x, y))
 
     def point_at(self, s: float) -> np.ndarray:
         at = min(max(s % self.length, 0.0), self.length)
-        return np.array(self.kernels.ring_point_at(self.coords, self.cumulative, at))
+        return np.array(self.kernels.ring_point_at(self.coords, at))
 
     def tangent_at(self, s: float, direction: int, ds: float = 0.05) -> np.ndarray:
         """Unit tangent at arc length ``s`` for travel ``direction`` (+1 CCW, -1 CW)."""
@@ -115,7 +112,9 @@ class World:
         """The point of obstacle ``obstacle_idx[i]`` nearest to ``points[i]``."""
         which = np.ascontiguousarray(obstacle_idx, dtype=np.int64)
         t = self.table
-        return self.kernels.nearest_boundary_points(as_points(points), which, t.verts, t.counts)
+        return self.kernels.nearest_boundary_points(
+            as_points(points), which, t.verts, t.counts, t.rings, t.ring_counts
+        )
 
     def blocked_segments(
         self, a: np.ndarray, b: np.ndarray, buffer: float = 0.0
@@ -146,7 +145,9 @@ class World:
         observation from it).
         """
         t = self.table
-        return self.kernels.sense_all(as_points(pos), t.verts, t.counts, t.boxes, float(s_r))
+        return self.kernels.sense_all(
+            as_points(pos), t.verts, t.counts, t.boxes, t.rings, t.ring_counts, float(s_r)
+        )
 
     def pairs_within(self, pos: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
         """Robot pairs i < j at most ``reach`` apart, in row-major (i, j) order."""
