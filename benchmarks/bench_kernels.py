@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -253,6 +254,7 @@ def main() -> None:
         calls = per_call(args.repeat)
     finally:
         remove_old(where)
+        shutil.rmtree(where, ignore_errors=True)
     report(rows, cli, calls, args.markdown)
 
 

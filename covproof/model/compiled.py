@@ -28,9 +28,9 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 #: The modules holding compiled kernels (their source names the stamp).
 KERNEL_SOURCES = ("kernels.py", "kernels_jump.py")
-#: Seconds the first compile took on the project's machine (2 cores, loaded): the
-#: figure announced to the user.
-COMPILE_SECONDS = 25
+#: Seconds the first compile takes, as announced to the user (measured: 15.8 s
+#: CPU on the project's 2 cores, 33.7 s wall while the machine was at load 8).
+COMPILE_SECONDS = 20
 
 
 def user_cache_dir() -> Path:
