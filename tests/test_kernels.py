@@ -81,9 +81,6 @@ class Shadow:
     def check_nearest(self, world, got, points, within=math.inf):
         dist, idx = got
         ref_dist, _ = world.reference.nearest(points, within)
-        assert np.allclose(dist, ref_dist, rtol=0, atol=TOL, equal_nan=False) or np.array_equal(
-            np.isinf(dist), np.isinf(ref_dist)
-        )
         finite = np.isfinite(ref_dist)
         assert np.array_equal(np.isfinite(dist), finite)
         assert np.abs(dist[finite] - ref_dist[finite]).max(initial=0) <= TOL

@@ -2,14 +2,16 @@
 
 They answer :meth:`World.first_approach` and :meth:`World.first_link_change`
 on plain arrays (see :mod:`~covproof.model.kernels` for the obstacle table).
-Where the shapely code drew a buffered obstacle, these kernels draw the same
-polygon: GEOS's round-join buffer of a convex polygon puts, at each corner,
-the two offset edge ends and ``round(turn / (pi / 2 / quad_segs))`` equal
-steps of the arc between them, all on the true offset curve; a negative
-buffer of a convex polygon is the intersection of its edges' inward half
-planes. So the answers agree with the shapely ones to floating rounding,
-and a jump that stops on the control-period grid stops on the same period.
-Convex obstacles only (layouts guarantee it).
+Where the shapely code drew a buffered obstacle, these kernels draw the
+polygon GEOS 3.14 draws: its buffer-input simplification first, then for a
+positive distance the offset curve walked in stored order with round joins
+(the offset edge ends and ``round(turn / (pi / 2 / quad_segs))`` equal arc
+steps; no arc where the ends are closer than r / 1000; points closer than
+r / 10^4 merged), and for a negative distance the intersection of the
+simplified polygon's inward half planes. So the answers agree with the
+shapely ones to floating rounding (``tests/test_kernels.py``), and a jump
+that stops on the control-period grid stops on the same period. Convex
+obstacles only (layouts guarantee it).
 """
 
 from __future__ import annotations

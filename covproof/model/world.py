@@ -65,7 +65,7 @@ class Contour:
 
 
 class World:
-    """Obstacles of one strip in its local frame, with spatial indexes.
+    """Obstacles of one strip in its local frame, as polygons and as an array table.
 
     Parameters
     ----------
