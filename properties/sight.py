@@ -117,9 +117,7 @@ def sight_pieces(trace: Trace, periods: list[SplitPeriod], tol: float) -> SightP
             near = near[~_hull_separated(quads, verts, tol)]
             for s in range(0, len(near), BATCH):
                 c = near[s : s + BATCH]
-                hit, _, full, last = _first_blocked(
-                    a0[c], a1[c], b0[c], b1[c], lo[c], hi[c], verts, tol
-                )
+                hit, full, last = _blocking(a0[c], a1[c], b0[c], b1[c], lo[c], hi[c], verts, tol)
                 some[c] |= hit
                 whole[c] |= full & hit
                 at_end[c] |= last
@@ -134,7 +132,8 @@ def _hull_separated(pts: np.ndarray, verts: np.ndarray, tol: float) -> np.ndarra
 
     Separating-axis test with the polygon's edge normals, then (for the sets
     not yet separated) the normals of the six point-pair directions, a
-    superset of the hull's edge normals.
+    superset of the hull's edge normals. A pre-filter of ``_blocking``: a
+    separated set cannot be blocked at any instant.
     """
     edges = np.roll(verts, -1, axis=0) - verts
     axes_o = np.column_stack([edges[:, 1], -edges[:, 0]])
@@ -163,7 +162,7 @@ def _hull_separated(pts: np.ndarray, verts: np.ndarray, tol: float) -> np.ndarra
     return separated
 
 
-def _first_blocked(
+def _blocking(
     a0: np.ndarray,
     a1: np.ndarray,
     b0: np.ndarray,
@@ -172,9 +171,9 @@ def _first_blocked(
     hi: np.ndarray,
     verts: np.ndarray,
     tol: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """For each candidate: is the sightline blocked somewhere in [lo, hi], the first
-    such u, is it blocked throughout [lo, hi], and is it blocked at u = hi.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each candidate: is the sightline blocked somewhere in [lo, hi], is it
+    blocked throughout [lo, hi], and is it blocked at u = hi.
 
     Blocking changes only at the roots, so the roots and the midpoints between
     them decide every instant: all of them blocked means blocked throughout.
@@ -217,10 +216,8 @@ def _first_blocked(
     proper = length > tol
     by_line = proper & (np.all(side >= -tol, axis=2) | np.all(side <= tol, axis=2))
     blocked = ~by_edge & ~by_line
-    hit = blocked.any(axis=1)
-    first = np.argmax(blocked, axis=1)
     # tests are in time order and include hi: the last column is the piece's end.
-    return hit, tests[np.arange(len(tests)), first], blocked.all(axis=1), blocked[:, -1]
+    return blocked.any(axis=1), blocked.all(axis=1), blocked[:, -1]
 
 
 def _cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
