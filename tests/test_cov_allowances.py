@@ -22,10 +22,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import box
 from tracekit import brute_distance, make_trace
 
-from covproof.coverage import DEFAULT_STEPS, Step, certify_coverage
+from covproof.coverage import DEFAULT_STEPS, Step, certify_coverage, simplify_paths
 from covproof.coverage.certify import GEOS_ALLOWANCE
 from covproof.params import Params
 from covproof.properties import check_cov
@@ -203,3 +204,38 @@ def test_pass_records_show_each_allowance(a: float) -> None:
     # Later passes: at most their slack's radius less delta (their error is measured).
     for p, step in zip(res.passes[1:], DEFAULT_STEPS[1:], strict=False):
         assert p["buffer_radius"] <= R * (1.0 - step.slack) - DELTA + 1e-15
+
+
+def square_wave() -> np.ndarray:
+    """One robot ``(K, 1, 2)`` on a square wave of amplitude r/2, sampled every 1.5 mm."""
+    t = np.arange(1018) * 0.0015
+    return np.column_stack([t, 0.5 * R * np.sign(np.sin(0.3 * t / 0.0015))])[:, None, :]
+
+
+def test_the_global_pass_guards_against_geos_deleting_shallow_vertices() -> None:
+    # GEOS deletes buffer-input vertices shallower than 1 % of the buffer
+    # distance (only sampled ones checked). Douglas-Peucker at eps r alone
+    # keeps such vertices on this wave, and GEOS's buffer of its line at
+    # 0.95 r - e - delta covers this box, whose points are 1.1 mm farther than
+    # 0.95 r from the raw wave: trusting it claims margin 0.05 r, more than the
+    # truth. The global pass removes every vertex shallower than
+    # SAFE_DEPTH * r (1 - slack) itself (certify_coverage mutants 34, 43:
+    # min_depth dropped, or divided by r instead of multiplied).
+    wave = square_wave()
+    q = np.array([-1.599930209231017, -0.4813819856564439])
+    h = 3.7e-5
+    free = box(*(q - h), *(q + h))
+    plain = simplify_paths(wave, EPS * R)
+    trusting = shapely.buffer(
+        shapely.LineString(wave[plain.keep[0], 0]),
+        R * (1.0 - SLACK) - plain.max_error - DELTA,
+        quad_segs=DEFAULT_STEPS[0].quad_segs,
+    )
+    assert trusting.contains(free)
+    gx, gy = np.meshgrid(np.linspace(-h, h, 21), np.linspace(-h, h, 21))
+    sample = q + np.column_stack([gx.ravel(), gy.ravel()])
+    farthest = float(brute_distance(sample, wave).max())
+    assert farthest > R * (1.0 - SLACK) + 1e-3
+    res = certify_coverage(wave, free, R)
+    assert res.verdict == "holds"
+    assert res.margin <= R - farthest
