@@ -106,6 +106,87 @@ def test_a_reversal_is_measured_to_the_segment_not_the_line(far: float) -> None:
     assert simplify_paths(path, 0.1).keep[0].tolist() == [0, 1, 2]
 
 
+AXES = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)]
+
+
+@pytest.mark.parametrize("u", AXES)
+@pytest.mark.parametrize(("far", "back"), [(10.0, 0.2), (1.0, -0.2), (3.0, 0.0)])
+@pytest.mark.parametrize("shift", [0.0, -0.495, 0.37])
+def test_a_reversal_is_measured_to_the_segment_wherever_it_lies(
+    u: tuple[float, float], far: float, back: float, shift: float
+) -> None:
+    # Collinear out and back, start -> far u -> back u: no turn, so the first
+    # Douglas-Peucker level sees one chord and the excursion projects beyond
+    # one of its ends (or onto a zero-length chord). The path is shifted along
+    # its line by shift * far, so that vertices taken relative to the origin
+    # instead of the chord's start (or to the wrong end) land inside the chord.
+    d = np.array(u)
+    path = shift * far * d + np.outer([0.0, far, back], d)
+    assert_certified(path[:, None, :], 0.1)
+    assert simplify_paths(path, 0.1).keep[0].tolist() == [0, 1, 2]
+
+
+@pytest.mark.parametrize("u", AXES)
+def test_the_error_of_a_reversal_near_the_origin_is_exact(u: tuple[float, float]) -> None:
+    # -0.01 u -> 1.02 u -> 0.99 u: one chord at the first level, the excursion
+    # 0.03 beyond its end. Measuring vertices from the origin instead of the
+    # chord's start shifts every distance by 0.02 and reports 0.02.
+    d = np.array(u)
+    path = np.outer([-0.01, 1.02, 0.99], d)
+    sp = simplify_paths(path, 0.1)
+    assert sp.keep[0].tolist() == [0, 2]
+    assert sp.max_error == pytest.approx(0.03, rel=1e-9)
+    # Beside a robot on a round trip (a zero-length chord at the first level),
+    # the excursion must still be measured to the chord's end.
+    trip = np.array([[5.0, 5.0], [8.0, 9.0], [5.0, 5.0]])
+    sp = simplify_paths(np.stack([trip, path], axis=1), 0.1)
+    assert [k.tolist() for k in sp.keep] == [[0, 1, 2], [0, 2]]
+    assert sp.max_error == pytest.approx(0.03, rel=1e-9)
+
+
+def runs(seed: int) -> np.ndarray:
+    """Straight runs, collinear reversals, returns to a run's start, pauses and wiggles,
+    rotated and shifted to a random place in the plane."""
+    rng = np.random.default_rng(seed)
+    pts = [np.zeros(2)]
+    for _ in range(12):
+        kind = rng.integers(5)
+        d = rng.normal(size=2)
+        d /= np.hypot(*d)
+        length = rng.choice([0.01, 0.3, 3.0])
+        m = int(rng.integers(3, 30))
+        p = pts[-1]
+        if kind == 0:  # a straight run
+            seg = p + np.outer(np.linspace(0.0, length, m)[1:], d)
+        elif kind == 1:  # out and back along one line
+            back = np.linspace(length, rng.uniform(-length, length), m)[1:]
+            seg = p + np.outer(np.concatenate([np.linspace(0.0, length, m)[1:], back]), d)
+        elif kind == 2:  # a straight run, a side step, back to its start exactly
+            out = p + np.outer(np.linspace(0.0, length, m)[1:], d)
+            side = out[-1] + rng.normal(size=2) * rng.choice([1e-4, 1e-2, 0.5])
+            seg = np.vstack([out, side, p[None]])
+        elif kind == 3:  # a pause
+            seg = np.repeat(p[None], m, axis=0)
+        else:  # a random wiggle
+            seg = p + np.cumsum(rng.normal(size=(m, 2)) * rng.choice([1e-3, 0.05, 0.5]), axis=0)
+        pts.extend(seg)
+    th = rng.uniform(0.0, 2.0 * np.pi)
+    rot = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    return np.array(pts) @ rot.T + rng.uniform(-100.0, 100.0, size=2)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_straight_runs_and_reversals_anywhere_in_the_plane(seed: int) -> None:
+    # Straight runs seed the first level's intervals; reversals and returns
+    # put vertices beyond a chord's end or on a zero-length chord.
+    path = runs(seed)
+    for eps in (1e-4, 1e-2, 0.1, 1.0):
+        assert_certified(path[:, None, :], eps)
+    other = runs(seed + 100)
+    k = min(len(path), len(other))
+    assert_certified(np.stack([path[:k], other[:k]], axis=1), 0.05)
+
+
 def test_a_round_trip_is_not_a_zero_length_chord() -> None:
     path = np.array([[0.0, 0.0], [3.0, 4.0], [0.0, 0.0]])
     assert simplify_paths(path, 1.0).keep[0].tolist() == [0, 1, 2]
