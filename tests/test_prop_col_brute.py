@@ -136,3 +136,50 @@ def test_col_agrees_with_brute_force(seed: int) -> None:
     # The generator must exercise both sides, and the obstacle side too.
     assert seen == {"holds", "violated"}, seen
     assert obstacle_hits, "no case came near an obstacle"
+
+
+def assert_col_matches_brute_force(trace) -> str:
+    """COL's margin between the brute-force truth and its floor; returns the verdict."""
+    pos, ra = trace.positions, trace.params.robot_radius
+    rr = brute_pairs(pos) - 2 * ra
+    ob = [d - ra for d in brute_obstacles(pos, trace.layout.obstacles)]
+    truth = min([rr, *ob])
+    floor = min([rr, *(min(m, obstacle_reach(trace) - ra) for m in ob)])
+    v = check_col(trace)
+    assert v.margin is not None and floor - 1e-12 <= v.margin <= truth + 1e-12, (v.margin, truth)
+    assert v.verdict == judge("COL", v.margin, tolerance(trace), strict=False)
+    return v.verdict
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_col_agrees_with_brute_force_about_the_origin_in_one_pair_batches(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The same random traces, moved to straddle the origin (a start distance
+    # taken from the sum of positions instead of their difference is then
+    # small, and the fallback reach with it), measured one (chunk, pair)
+    # batch at a time (the best distance must carry from batch to batch),
+    # and cut to their first sample (no interval at all).
+    import covproof.properties.collision as collision
+
+    monkeypatch.setattr(collision, "BATCH_INTERVALS", CHUNK)
+    rng = np.random.default_rng(4100 + seed)
+    seen: set[str] = set()
+    checked = 0
+    while checked < 8:
+        trace = random_trace(rng)
+        if trace is None:
+            continue
+        shift = -trace.positions[0].mean(axis=0)
+        obstacles = [
+            [tuple(np.asarray(p) + shift) for p in ob.exterior.coords[:-1]]
+            for ob in trace.layout.obstacles
+        ]
+        n = trace.n_robots
+        for pos in (trace.positions + shift, trace.positions[:1] + shift):
+            moved = make_trace(
+                pos, params=Params(N=n), field=(-50.0, -50.0, 50.0, 50.0), obstacles=obstacles
+            )
+            seen.add(assert_col_matches_brute_force(moved))
+        checked += 1
+    assert seen == {"holds", "violated"}, seen

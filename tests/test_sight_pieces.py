@@ -257,3 +257,94 @@ def test_short_edges_and_short_sightlines_keep_the_tolerance(depth: float, block
     trace = make_trace(pos, [0.0, 1.0], params=OPEN, field=FIELD, obstacles=[poly])
     pieces = sight_pieces(trace, [], tolerance(trace))
     assert bool(pieces.some[pieces.link == 0].any()) is blocked
+
+
+def make_degenerate_case(rng: np.random.Generator):
+    """Motions and obstacles that zero the root formulas' coefficients exactly.
+
+    Robots translating in parallel (a formation's common case: the quadratic
+    degenerates to a line), standing still (no roots at all), and an
+    obstacle's vertices exactly on a sightline at a sample instant (a root at
+    the interval's end, the constant term 0 there). Sightlines are levelled at
+    random samples; each obstacle is a diamond whose left and right vertices
+    lie on one of them.
+    """
+    pos = rng.uniform(-3.0, 13.0, (len(TIMES), 3, 2))
+    for k in range(len(TIMES) - 1):
+        mode = rng.integers(4)
+        if mode == 0:  # all translate by robot 0's displacement
+            pos[k + 1, 1:] = pos[k, 1:] + (pos[k + 1, 0] - pos[k, 0])
+        elif mode == 1:  # one link translates, the other robot does not
+            r = int(rng.integers(2))
+            pos[k + 1, r + 1] = pos[k, r + 1] + (pos[k + 1, r] - pos[k, r])
+        elif mode == 2:  # everybody stands still
+            pos[k + 1] = pos[k]
+    obstacles = []
+    for cx in (4.0, 11.0):
+        k, i = int(rng.integers(len(TIMES))), int(rng.integers(2))
+        pos[k, i + 1, 1] = pos[k, i, 1]  # link i level at sample k ...
+        y0 = float(pos[k, i, 1])
+        lo, hi = sorted((float(pos[k, i, 0]), float(pos[k, i + 1, 0])))
+        x = float(np.clip(cx, lo + 0.3, hi - 0.3)) if hi - lo > 0.8 else cx
+        w, h = rng.uniform(0.2, 0.6), rng.uniform(0.3, 1.5)
+        # ... with both side vertices of the diamond on it (exactly: same y).
+        obstacles.append([(x - w, y0), (x, y0 - h), (x + w, y0), (x, y0 + h)])
+    events = [
+        event(TIMES[0], "start", (0, 1, 2), strip=0),
+        event(SPLIT[0], "split", (1, 2)),
+        event(SPLIT[1], "rejoin", (1, 2)),
+        event(TIMES[-1], "strip_end", (0, 1, 2), strip=0),
+        event(TIMES[-1], "finish", (0, 1, 2), strip=0),
+    ]
+    if shapely.Polygon(obstacles[0]).distance(shapely.Polygon(obstacles[1])) < 0.1:
+        return None
+    trace = make_trace(pos, TIMES, params=OPEN, field=FIELD, obstacles=obstacles, events=events)
+    if len(trace.layout.obstacles) != 2:
+        return None
+    return trace, []
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_degenerate_motions_agree_with_dense_sampling(seed: int) -> None:
+    rng = np.random.default_rng(5000 + seed)
+    checked = blocked = clear = 0
+    for _ in range(10):
+        case = make_degenerate_case(rng)
+        if case is None:
+            continue
+        hit, total = assert_pieces_agree_with_dense_sampling(*case)
+        checked += 1
+        blocked += hit
+        clear += total - hit
+    assert checked >= 6
+    assert blocked and clear
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.1])
+@pytest.mark.parametrize("turn", range(4))
+@pytest.mark.parametrize("toward", [1.0, -1.0])
+def test_a_sightline_translating_across_a_small_obstacle_is_blocked_mid_interval(
+    turn: int, toward: float, scale: float
+) -> None:
+    # Robots 0 and 1 translate side by side (exactly equal displacements: the
+    # quadratic's leading coefficient is 0) and sweep their 10 m sightline
+    # across a diamond 0.2 m across, 30 % of the way: blocked only while the
+    # diamond's vertices cross the sightline (u in [0.29, 0.31]), an instant
+    # found only through those vertices' roots, not the edges' (0.79, 0.81)
+    # nor their midpoints. At scale 0.1 the linear coefficient is exactly +-1.
+    rot = scale * np.linalg.matrix_power(np.array([[0.0, -1.0], [1.0, 0.0]]), turn)
+    a0, b0 = np.array([-5.0, -5.0]), np.array([5.0, -5.0])
+    move = np.array([0.0, 10.0])
+    c = np.array([0.0, -2.0])
+    diamond = [c + (0.0, -0.1), c + (0.1, 0.0), c + (0.0, 0.1), c + (-0.1, 0.0)]
+    start, end = [a0, b0, (9.0, 9.0)], [a0 + move, b0 + move, (9.0, 9.0)]
+    if toward < 0:
+        start, end = end, start  # sweeping the other way: at u in [0.69, 0.71]
+    pos = np.array([start, end]) @ rot.T
+    trace = make_trace(
+        pos, [0.0, 1.0], params=OPEN, field=FIELD, obstacles=[[tuple(rot @ p) for p in diamond]]
+    )
+    pieces = sight_pieces(trace, [], tolerance(trace))
+    first = pieces.link == 0
+    assert pieces.some[first].tolist() == [True]
+    assert not pieces.whole[first].any() and not pieces.at_end[first].any()
