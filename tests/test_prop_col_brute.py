@@ -159,7 +159,8 @@ def test_col_agrees_with_brute_force_about_the_origin_in_one_pair_batches(
     # taken from the sum of positions instead of their difference is then
     # small, and the fallback reach with it), measured one (chunk, pair)
     # batch at a time (the best distance must carry from batch to batch),
-    # and cut to their first sample (no interval at all).
+    # with the obstacles in reverse order (one no path comes near must not
+    # end the search), and cut to their first sample (no interval at all).
     import covproof.properties.collision as collision
 
     monkeypatch.setattr(collision, "BATCH_INTERVALS", CHUNK)
@@ -175,6 +176,7 @@ def test_col_agrees_with_brute_force_about_the_origin_in_one_pair_batches(
             [tuple(np.asarray(p) + shift) for p in ob.exterior.coords[:-1]]
             for ob in trace.layout.obstacles
         ]
+        obstacles = obstacles[::-1]  # obstacles far from every path first
         n = trace.n_robots
         for pos in (trace.positions + shift, trace.positions[:1] + shift):
             moved = make_trace(
