@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from covproof.properties.common import SplitPeriod, interval_times
+from covproof.properties.common import SplitPeriod
 from covproof.trace import Trace
 
 #: Candidates handled per vectorised batch (memory: batch x tests x vertices).
@@ -35,9 +35,14 @@ def link_pieces(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Non-exempt parts of every (link, sample interval): ``(link, k, u_lo, u_hi)``."""
     n, kk = trace.n_robots, len(trace.times) - 1
-    if n < 2 or kk < 1:
+    if n < 2:
         e = np.empty(0)
         return e.astype(int), e.astype(int), e, e
+    if kk < 1:
+        # One sample: each link's only instant, a piece of zero length at u = 0
+        # (a split exempts the open interval after its start, not the start).
+        zero = np.zeros(n - 1)
+        return np.arange(n - 1), zero.astype(int), zero, zero
     times = trace.times
     links, ks, los, his = [], [], [], []
     by_link: dict[int, list[SplitPeriod]] = {}
@@ -96,10 +101,11 @@ def sight_pieces(trace: Trace, periods: list[SplitPeriod], tol: float) -> SightP
     some = np.zeros(len(link), dtype=bool)
     whole = np.zeros(len(link), dtype=bool)
     at_end = np.zeros(len(link), dtype=bool)
-    pos = trace.positions
+    pos, times = trace.positions, trace.times
+    k1 = np.minimum(k + 1, len(pos) - 1)  # k itself for a one-sample trace
     if len(link) and trace.layout.obstacles:
-        a0, a1 = pos[k, link], pos[k + 1, link]
-        b0, b1 = pos[k, link + 1], pos[k + 1, link + 1]
+        a0, a1 = pos[k, link], pos[k1, link]
+        b0, b1 = pos[k, link + 1], pos[k1, link + 1]
         e0, e1 = a0 + lo[:, None] * (a1 - a0), a0 + hi[:, None] * (a1 - a0)
         e2, e3 = b0 + lo[:, None] * (b1 - b0), b0 + hi[:, None] * (b1 - b0)
         bmin = np.minimum(np.minimum(e0, e1), np.minimum(e2, e3))
@@ -121,8 +127,8 @@ def sight_pieces(trace: Trace, periods: list[SplitPeriod], tol: float) -> SightP
                 some[c] |= hit
                 whole[c] |= full & hit
                 at_end[c] |= last
-    t0 = interval_times(trace, k, lo) if len(link) else np.empty(0)
-    t1 = interval_times(trace, k, hi) if len(link) else np.empty(0)
+    t0 = times[k] + lo * (times[k1] - times[k])
+    t1 = times[k] + hi * (times[k1] - times[k])
     order = np.lexsort((t0, link))
     return SightPieces(link[order], t0[order], t1[order], some[order], whole[order], at_end[order])
 

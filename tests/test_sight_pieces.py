@@ -28,6 +28,7 @@ import shapely
 from tracekit import event, make_trace
 
 from covproof.params import Params
+from covproof.properties import check_los
 from covproof.properties.common import split_periods, tolerance
 from covproof.properties.sight import sight_pieces
 
@@ -348,3 +349,18 @@ def test_a_sightline_translating_across_a_small_obstacle_is_blocked_mid_interval
     first = pieces.link == 0
     assert pieces.some[first].tolist() == [True]
     assert not pieces.whole[first].any() and not pieces.at_end[first].any()
+
+
+def test_a_one_sample_trace_checks_its_only_instant() -> None:
+    # A trace of one sample has no interval; its instant is still an instant
+    # of the run (and its end): a link hidden there is lost at the end. It
+    # used to give no pieces at all, so LOS said holds.
+    pos = np.array([[(3.0, 0.0), (3.0, 10.0), (8.0, 8.0)]])
+    for obstacles, hidden in (([SQUARE], True), ([], False)):
+        trace = make_trace(pos, [0.0], params=OPEN, field=FIELD, obstacles=obstacles)
+        pieces = sight_pieces(trace, [], tolerance(trace))
+        assert pieces.link.tolist() == [0, 1]
+        assert pieces.t0.tolist() == [0.0, 0.0] and pieces.t1.tolist() == [0.0, 0.0]
+        assert pieces.some.tolist() == [hidden, False]
+        assert pieces.at_end.tolist() == [hidden, False]
+        assert check_los(trace).verdict == ("violated" if hidden else "holds")
