@@ -26,6 +26,7 @@ Usage (from the repository root)::
 from __future__ import annotations
 
 import argparse
+import ast
 import difflib
 import importlib
 import inspect
@@ -133,12 +134,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("command", choices=("probe", "show"))
     parser.add_argument("module")
-    parser.add_argument("functions", help="comma-separated top-level function names")
+    parser.add_argument("functions", help="comma-separated top-level function names, or ALL")
     parser.add_argument("numbers", nargs="?", help="show: comma-separated mutant numbers")
     parser.add_argument("--tests", default="", help="comma-separated test modules (probe)")
     parser.add_argument("--limit", type=int, default=30, help="seconds per mutant (probe)")
     args = parser.parse_args(argv)
     funcs = args.functions.split(",")
+    if funcs == ["ALL"]:
+        path = importlib.import_module(args.module).__file__
+        tree = ast.parse(Path(path).read_text("utf-8"))
+        funcs = [n.name for n in tree.body if isinstance(n, ast.FunctionDef)]
     if args.command == "show":
         want = {int(x) for x in (args.numbers or "").split(",") if x}
         for fn in funcs:
