@@ -185,3 +185,20 @@ def test_col_agrees_with_brute_force_about_the_origin_in_one_pair_batches(
             seen.add(assert_col_matches_brute_force(moved))
         checked += 1
     assert seen == {"holds", "violated"}, seen
+
+
+@pytest.mark.parametrize("gap", [0.9, 1.05, 1.12])
+def test_an_obstacle_just_beyond_the_reach_counts_at_the_reach_less_the_radius(gap: float) -> None:
+    # Two robots 10 m apart drive past a square whose nearest side is ``gap``
+    # from the first one's path. Beyond the pre-filter's reach (1 m here) the
+    # obstacle is not measured, and the margin is the lower bound reach - r;
+    # within it, the true clearance gap - r. Either way at most the truth.
+    pos = np.array([[(0.0, 0.0), (0.0, 10.0)], [(6.0, 0.0), (6.0, 10.0)]])
+    square = [(2.0, gap), (3.0, gap), (3.0, gap + 1.0), (2.0, gap + 1.0)]
+    trace = make_trace(pos, params=Params(N=2), field=FIELD, obstacles=[square])
+    ra, reach = trace.params.robot_radius, obstacle_reach(trace)
+    assert reach == 1.0
+    v = check_col(trace)
+    assert v.verdict == "holds"
+    assert v.margin == pytest.approx(min(gap, reach) - ra, abs=1e-12)
+    assert v.margin <= gap - ra + 1e-12
