@@ -90,6 +90,14 @@ class _Timeout(Exception):
     pass
 
 
+try:
+    from _pytest.outcomes import Failed as _PytestFailed
+except ImportError:  # pragma: no cover - pytest is a test dependency
+
+    class _PytestFailed(Exception):  # type: ignore[no-redef]
+        pass
+
+
 def _raise_timeout(*_: object) -> None:
     raise _Timeout
 
@@ -117,7 +125,7 @@ def probe(modname: str, funcname: str, check: Callable[[], None], limit: int) ->
                 warnings.simplefilter("ignore")
                 check()
             status[i] = "survived"
-        except AssertionError:
+        except (AssertionError, _PytestFailed):  # pytest.raises / pytest.fail count too
             status[i] = "killed"
         except _Timeout:
             status[i] = "timeout"
