@@ -46,6 +46,10 @@ def test_tolerance_is_a_billionth_of_the_extent() -> None:
     far = np.zeros((2, 2, 2))
     far[1, 1] = [-70.0, 3.0]
     assert tolerance(make_trace(far, field=(0, 0, 20, 5))) == pytest.approx(7e-8)
+    # A field far from the origin: the extent is the field's width and height
+    # (10 m) or the largest coordinate (105 m), not a sum of coordinates (210 m).
+    off = np.full((2, 2, 2), 105.0)
+    assert tolerance(make_trace(off, field=(100, 100, 110, 110))) == pytest.approx(1.05e-7)
 
 
 def test_positions_between_samples_are_exact() -> None:
