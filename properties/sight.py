@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from covproof.properties.common import SplitPeriod, interval_times
+from covproof.properties.common import SplitPeriod
 from covproof.trace import Trace
 
 #: Candidates handled per vectorised batch (memory: batch x tests x vertices).
@@ -35,9 +35,14 @@ def link_pieces(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Non-exempt parts of every (link, sample interval): ``(link, k, u_lo, u_hi)``."""
     n, kk = trace.n_robots, len(trace.times) - 1
-    if n < 2 or kk < 1:
+    if n < 2:
         e = np.empty(0)
         return e.astype(int), e.astype(int), e, e
+    if kk < 1:
+        # One sample: each link's only instant, a piece of zero length at u = 0
+        # (a split exempts the open interval after its start, not the start).
+        zero = np.zeros(n - 1)
+        return np.arange(n - 1), zero.astype(int), zero, zero
     times = trace.times
     links, ks, los, his = [], [], [], []
     by_link: dict[int, list[SplitPeriod]] = {}
@@ -96,10 +101,11 @@ def sight_pieces(trace: Trace, periods: list[SplitPeriod], tol: float) -> SightP
     some = np.zeros(len(link), dtype=bool)
     whole = np.zeros(len(link), dtype=bool)
     at_end = np.zeros(len(link), dtype=bool)
-    pos = trace.positions
+    pos, times = trace.positions, trace.times
+    k1 = np.minimum(k + 1, len(pos) - 1)  # k itself for a one-sample trace
     if len(link) and trace.layout.obstacles:
-        a0, a1 = pos[k, link], pos[k + 1, link]
-        b0, b1 = pos[k, link + 1], pos[k + 1, link + 1]
+        a0, a1 = pos[k, link], pos[k1, link]
+        b0, b1 = pos[k, link + 1], pos[k1, link + 1]
         e0, e1 = a0 + lo[:, None] * (a1 - a0), a0 + hi[:, None] * (a1 - a0)
         e2, e3 = b0 + lo[:, None] * (b1 - b0), b0 + hi[:, None] * (b1 - b0)
         bmin = np.minimum(np.minimum(e0, e1), np.minimum(e2, e3))
@@ -117,14 +123,12 @@ def sight_pieces(trace: Trace, periods: list[SplitPeriod], tol: float) -> SightP
             near = near[~_hull_separated(quads, verts, tol)]
             for s in range(0, len(near), BATCH):
                 c = near[s : s + BATCH]
-                hit, _, full, last = _first_blocked(
-                    a0[c], a1[c], b0[c], b1[c], lo[c], hi[c], verts, tol
-                )
+                hit, full, last = _blocking(a0[c], a1[c], b0[c], b1[c], lo[c], hi[c], verts, tol)
                 some[c] |= hit
                 whole[c] |= full & hit
                 at_end[c] |= last
-    t0 = interval_times(trace, k, lo) if len(link) else np.empty(0)
-    t1 = interval_times(trace, k, hi) if len(link) else np.empty(0)
+    t0 = times[k] + lo * (times[k1] - times[k])
+    t1 = times[k] + hi * (times[k1] - times[k])
     order = np.lexsort((t0, link))
     return SightPieces(link[order], t0[order], t1[order], some[order], whole[order], at_end[order])
 
@@ -134,7 +138,8 @@ def _hull_separated(pts: np.ndarray, verts: np.ndarray, tol: float) -> np.ndarra
 
     Separating-axis test with the polygon's edge normals, then (for the sets
     not yet separated) the normals of the six point-pair directions, a
-    superset of the hull's edge normals.
+    superset of the hull's edge normals. A pre-filter of ``_blocking``: a
+    separated set cannot be blocked at any instant.
     """
     edges = np.roll(verts, -1, axis=0) - verts
     axes_o = np.column_stack([edges[:, 1], -edges[:, 0]])
@@ -163,7 +168,7 @@ def _hull_separated(pts: np.ndarray, verts: np.ndarray, tol: float) -> np.ndarra
     return separated
 
 
-def _first_blocked(
+def _blocking(
     a0: np.ndarray,
     a1: np.ndarray,
     b0: np.ndarray,
@@ -172,9 +177,9 @@ def _first_blocked(
     hi: np.ndarray,
     verts: np.ndarray,
     tol: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """For each candidate: is the sightline blocked somewhere in [lo, hi], the first
-    such u, is it blocked throughout [lo, hi], and is it blocked at u = hi.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each candidate: is the sightline blocked somewhere in [lo, hi], is it
+    blocked throughout [lo, hi], and is it blocked at u = hi.
 
     Blocking changes only at the roots, so the roots and the midpoints between
     them decide every instant: all of them blocked means blocked throughout.
@@ -217,10 +222,8 @@ def _first_blocked(
     proper = length > tol
     by_line = proper & (np.all(side >= -tol, axis=2) | np.all(side <= tol, axis=2))
     blocked = ~by_edge & ~by_line
-    hit = blocked.any(axis=1)
-    first = np.argmax(blocked, axis=1)
     # tests are in time order and include hi: the last column is the piece's end.
-    return hit, tests[np.arange(len(tests)), first], blocked.all(axis=1), blocked[:, -1]
+    return blocked.any(axis=1), blocked.all(axis=1), blocked[:, -1]
 
 
 def _cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
