@@ -69,10 +69,48 @@ def test_the_first_compile_is_announced_once(
     assert capsys.readouterr().err == ""
 
 
-def test_the_stamp_names_the_kernel_sources(tmp_path: Path) -> None:
-    name = compiled.stamp_path(tmp_path).name
-    assert name.startswith("covproof-kernels-") and name.endswith(".stamp")
-    assert compiled.stamp_path(tmp_path) == compiled.stamp_path(tmp_path)
+def test_a_read_only_install_without_a_usable_home_caches_in_the_temporary_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, no_cache_env: None
+) -> None:
+    # a service account or container user whose home is missing: no traceback
+    package = tmp_path / "site" / "covproof" / "model"
+    monkeypatch.setattr(compiled, "HERE", package)
+    real = compiled.is_writable
+    monkeypatch.setattr(compiled, "is_writable", lambda f: package not in f.parents and real(f))
+    monkeypatch.setenv("XDG_CACHE_HOME", "/proc/no-such-home")
+    monkeypatch.setattr(compiled.tempfile, "tempdir", str(tmp_path / "tmp"))
+    chosen = compiled.cache_dir()
+    assert chosen == tmp_path / "tmp" / f"covproof-numba-{os.getuid()}" and chosen.is_dir()
+    assert os.environ["NUMBA_CACHE_DIR"] == str(chosen)
+
+
+def test_with_no_writable_folder_at_all_the_cache_gets_a_fresh_temporary_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, no_cache_env: None
+) -> None:
+    monkeypatch.setattr(compiled, "is_writable", lambda folder: False)
+    monkeypatch.setattr(compiled.tempfile, "tempdir", str(tmp_path))
+    chosen = compiled.cache_dir()
+    assert chosen.parent == tmp_path and chosen.name.startswith("covproof-numba-")
+    assert chosen.is_dir()
+
+
+def test_the_stamp_changes_with_the_kernel_sources_and_numba(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import numba
+
+    for name in compiled.KERNEL_SOURCES:
+        (tmp_path / name).write_bytes((compiled.HERE / name).read_bytes())
+    monkeypatch.setattr(compiled, "HERE", tmp_path)
+    first = compiled.stamp_path(tmp_path)
+    assert first.name.startswith("covproof-kernels-") and first.name.endswith(".stamp")
+    assert compiled.stamp_path(tmp_path) == first
+    kernel = tmp_path / compiled.KERNEL_SOURCES[-1]
+    kernel.write_bytes(kernel.read_bytes() + b"\n")
+    edited = compiled.stamp_path(tmp_path)
+    assert edited != first  # an edited kernel is compiled (and announced) again
+    monkeypatch.setattr(numba, "__version__", numba.__version__ + ".post1")
+    assert compiled.stamp_path(tmp_path) not in (first, edited)  # so is a new numba
 
 
 def test_a_campaign_compiles_before_it_spawns_workers(monkeypatch: pytest.MonkeyPatch) -> None:

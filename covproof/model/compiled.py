@@ -18,6 +18,7 @@ import contextlib
 import hashlib
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 from types import ModuleType
@@ -60,8 +61,15 @@ def cache_dir() -> Path:
     in_tree = HERE / "__pycache__"
     if is_writable(in_tree):
         return in_tree
-    folder = user_cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    # A read-only install: the user's cache, else (a service account or a
+    # container user whose home is missing or read-only) the temporary folder.
+    fallbacks = (user_cache_dir(), Path(tempfile.gettempdir()) / f"covproof-numba-{os.getuid()}")
+    folder = next((f for f in fallbacks if is_writable(f)), None)
+    if folder is None:
+        folder = Path(tempfile.mkdtemp(prefix="covproof-numba-"))
+    else:
+        with contextlib.suppress(OSError):  # is_writable made it already
+            folder.mkdir(parents=True, exist_ok=True)
     # numba reads this when it is first imported, which is just below.
     os.environ["NUMBA_CACHE_DIR"] = str(folder)
     return folder
