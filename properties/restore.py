@@ -40,7 +40,7 @@ from covproof.properties.common import (
     sweep_phases,
     tolerance,
 )
-from covproof.trace import Trace
+from covproof.trace import Event, Trace
 from covproof.verdicts import Verdict
 
 #: Default tolerance, in units of d.
@@ -173,21 +173,34 @@ Request = tuple[str, _Intervals, np.ndarray, np.ndarray]
 
 
 def next_split(
-    splits: list[tuple[float, tuple[int, int] | None]], t: float, robots: np.ndarray
+    splits: list[tuple[float, tuple[int, int] | None, int | None]],
+    t: float,
+    robots: np.ndarray,
+    obstacle: int | None,
 ) -> float | None:
-    """When robots of ``robots`` split again after ``t`` (the next obstacle), or ``None``.
+    """When robots of ``robots`` split again after ``t`` for another obstacle, or ``None``.
 
-    A split of any subgroup containing some of them counts: from then on the
-    algorithm deforms their formation for the next obstacle (§2.2, §2.3), so
-    the restoration of the last one can no longer be judged.
+    A split of any subgroup containing some of them, at an obstacle other than
+    the one just passed (``obstacle``), counts: from then on the algorithm
+    deforms their formation for the next obstacle (§2.2, §2.3), so the
+    restoration of the last one can no longer be judged. A split at the same
+    obstacle, or one whose obstacle is not known, excuses nothing.
     """
+    if obstacle is None:
+        return None
     lo, hi = int(robots[0]), int(robots[-1])
-    for ts, group in splits:
-        if ts <= t:
+    for ts, group, other in splits:
+        if ts <= t or other is None or other == obstacle:
             continue
         if group is None or (group[0] <= hi and lo <= group[1]):
             return ts
     return None
+
+
+def event_obstacle(e: Event) -> int | None:
+    """The obstacle index an event names, or ``None``."""
+    ob = e.data.get("obstacle")
+    return int(ob) if isinstance(ob, (int, np.integer)) and not isinstance(ob, bool) else None
 
 
 def restoration(
@@ -341,7 +354,7 @@ def check_frm(
     phases = sweep_phases(trace)
     results: list[dict[str, Any]] = []
     judges: list[tuple[int, Generator[Request, Any, dict[str, Any]]]] = []
-    splits = [(e.t, event_group(e)) for e in trace.events_of("split")]
+    splits = [(e.t, event_group(e), event_obstacle(e)) for e in trace.events_of("split")]
     for e in trace.events_of("rejoin"):
         group = event_group(e)
         lo, hi = group if group is not None else (0, trace.n_robots - 1)
@@ -362,7 +375,7 @@ def check_frm(
             )
             continue
         row: dict[str, Any] = {"robots": [int(robots[0]), int(robots[-1])]}
-        t_split = next_split(splits, e.t, robots)
+        t_split = next_split(splits, e.t, robots, event_obstacle(e))
         if t_split is not None and t_split < phase.t1:
             row["t_next_split"] = t_split
         results.append(row)
@@ -392,13 +405,21 @@ def check_frm(
         return make_verdict("FRM", "violated", None, witness, msg, details)
     judged = [r for r in results if r["restored"]]
     margin = min((dist - r["travel"] for r in judged), default=None)
+    cut = sum(1 for r in unjudged if "t_next_split" in r)
+    if cut and not judged:
+        # Every rejoin was cut short: FRM has judged nothing, so it cannot hold.
+        msg = (
+            f"none of {len(results)} rejoin(s) could be judged: {cut} cut short by the group "
+            f"splitting again for another obstacle before {dist:.3g} m of travel, the rest too "
+            "close to a strip end"
+        )
+        return make_verdict("FRM", "undecided", None, {"reason": msg}, msg, details)
     if not results:
         msg = "no obstacle was passed (no rejoin): nothing to restore"
     else:
         msg = f"the preferred formation (tolerance {tol:.3g} m) was restored after {len(judged)} rejoin(s) within {dist:.3g} m of travel"
         if margin is not None:
             msg += f" (margin {margin:.3g} m)"
-        cut = sum(1 for r in unjudged if "t_next_split" in r)
         if len(unjudged) > cut:
             msg += f"; {len(unjudged) - cut} rejoin(s) too close to a strip end to judge"
         if cut:

@@ -272,15 +272,17 @@ def assert_restoration_agrees_with_dense_sampling(seed: int) -> tuple[bool, bool
     return r["restored"], r["judged"]
 
 
-def split_again_trace(at: float, group: list[int]):
-    """Robot 5 1 m off from t = 15 s on; the rejoin at 20 s; a split at ``at``."""
+def split_again_trace(at: float, group: list[int], obstacle: int | None = 1):
+    """Robot 5 1 m off from t = 15 s on; the rejoin (obstacle 0) at 20 s; a split at ``at``."""
     trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
     everyone = tuple(range(10))
+    pair = (group[0] + group[1]) // 2 + np.array([0, 1])
+    again = {} if obstacle is None else {"obstacle": obstacle}
     events = [
         event(0, "start", everyone, strip=0),
-        event(10.0, "split", (4, 5), group=[0, 9]),
-        event(20.0, "rejoin", (4, 5), group=[0, 9]),
-        event(at, "split", (group[0] + group[1]) // 2 + np.array([0, 1]), group=group),
+        event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+        event(20.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),
+        event(at, "split", pair, group=group, **again),
         event(times[-1], "strip_end", everyone, strip=0),
         event(times[-1], "finish", everyone),
     ]
@@ -293,11 +295,42 @@ def test_a_group_that_splits_again_before_restoring_is_not_judged() -> None:
     # The next obstacle comes 1 s (0.5 m of travel) after the rejoin: from
     # then on the algorithm deforms the formation for it (found by `covproof
     # check --seed 2`, tests/data/f2/open-frm-n10). Not judged, as a strip end.
+    # With no other rejoin judged, FRM has judged nothing: undecided, not holds.
     v = check_frm(split_again_trace(21.0, [0, 9]))
-    assert v.verdict == "holds"
-    assert "split again" in v.message
+    assert v.verdict == "undecided"
+    assert "splitting again" in v.message
     assert v.details["rejoins"][0]["t_next_split"] == pytest.approx(21.0)
     assert v.details["rejoins"][0]["judged"] is False
+
+
+@pytest.mark.parametrize("obstacle", [0, None])
+def test_a_split_at_the_same_or_an_unnamed_obstacle_excuses_nothing(obstacle) -> None:
+    # Splitting again at the obstacle just passed is no next obstacle: a model
+    # that re-splits for ever would otherwise never have its formation judged.
+    v = check_frm(split_again_trace(21.0, [0, 9], obstacle=obstacle))
+    assert v.verdict == "violated"
+
+
+def test_a_cut_rejoin_beside_a_restored_one_still_holds() -> None:
+    trace, times = formation_trace(lambda t: np.where((t >= 55.0) & (t < 70.0), 1.0, 0.0))
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+        event(20.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),  # restored at once
+        event(50.0, "split", (4, 5), group=[0, 9], obstacle=1),
+        event(60.0, "rejoin", (4, 5), group=[0, 9], obstacle=1),  # robot 5 1 m off ...
+        event(61.0, "split", (4, 5), group=[0, 9], obstacle=2),  # ... the next obstacle
+        event(70.0, "rejoin", (4, 5), group=[0, 9], obstacle=2),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    t = make_trace(
+        trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
+    )
+    v = check_frm(t)
+    assert v.verdict == "holds", v.message
+    assert "1 rejoin(s) not judged: the group split again" in v.message
 
 
 def test_a_split_after_the_restoration_distance_does_not_excuse_it() -> None:
