@@ -13,8 +13,11 @@ Two clauses:
   closer than a strip width across the strips (x) and closer than
   :func:`split_window` along them (y): a half still split around the first
   can meet the second. A group of ``N`` can nest :func:`split_levels` splits
-  (§2.3: every subgroup keeps at least 3 robots), so a cluster of obstacles
-  linked by that relation may hold at most that many (:func:`max_cluster`).
+  (§2.3: every subgroup keeps at least 3 robots), so no more obstacles than
+  that may reach into one strip pairwise in one window (:func:`nesting_sets`,
+  PRM's test). The generators keep the stricter transitive closure of the
+  relation over all strips (:func:`window_clusters`) within that bound, so
+  what they make PRM accepts.
 
 Readings (:data:`SPACING_READINGS`): ``split-window`` (both clauses, the
 default) and ``corridor`` (the first only, the reading before issue 10).
@@ -139,6 +142,45 @@ def window_clusters(
     for i in range(len(obstacles)):
         groups.setdefault(root(i), []).append(i)
     return sorted((tuple(g) for g in groups.values()), key=lambda g: (-len(g), g))
+
+
+def nesting_sets(
+    params: Params,
+    obstacles: Sequence[shapely.Polygon],
+    strips: Sequence[tuple[float, float]],
+    tol: float = SPACING_TOL,
+) -> list[tuple[int, ...]]:
+    """Per strip, the largest set of obstacles pairwise in one split window; largest first.
+
+    What PRM judges: a group sweeps one strip at a time (``strips``: the
+    ``(x_min, x_max)`` of each), so only obstacles reaching into the same
+    strip can be split around together (one straddling two strips counts in
+    both), and it can only be split around obstacles that are *all* within
+    a window of each other at once: a chain of obstacles each a window from
+    the next nests no deeper than two. Along the strip that relation is an
+    interval overlap (each obstacle's extent grown by half the window), so the
+    largest such set is the most grown extents sharing a point, found at one
+    of their starts. :func:`window_clusters` (their transitive closure, over
+    all strips) is the generators' stricter, sufficient condition.
+    """
+    half = max(split_window(params) - tol, 0.0) / 2.0
+    found: list[tuple[int, ...]] = []
+    for x_min, x_max in strips:
+        members = [
+            i
+            for i, ob in enumerate(obstacles)
+            if min(ob.bounds[2], x_max) - max(ob.bounds[0], x_min) > tol
+        ]
+        starts = {i: obstacles[i].bounds[1] - half for i in members}
+        ends = {i: obstacles[i].bounds[3] + half for i in members}
+        best: tuple[int, ...] = ()
+        for i in members:
+            here = tuple(j for j in members if starts[j] <= starts[i] < ends[j])
+            if len(here) > len(best):
+                best = here
+        if best:
+            found.append(best)
+    return sorted(set(found), key=lambda g: (-len(g), g))
 
 
 def window_clearance(params: Params, box: Sequence[float], points: np.ndarray) -> np.ndarray:

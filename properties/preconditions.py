@@ -25,15 +25,16 @@ import numpy as np
 import shapely
 
 from covproof.layout import Layout
+from covproof.model import plan_strips
 from covproof.params import Params
 from covproof.properties.common import event_group, event_number, make_verdict
 from covproof.spacing import (
     SPACING_READINGS,
     box_gaps,
     max_cluster,
+    nesting_sets,
     paper_min_spacing,
     split_window,
-    window_clusters,
     window_pairs,
 )
 from covproof.trace import Trace
@@ -334,13 +335,15 @@ def _spacing_item(params: Params, layout: Layout) -> dict[str, Any]:
 def _window_item(params: Params, layout: Layout, cap: int) -> dict[str, Any]:
     """§1 "sparsely spread" and §2.3: no more obstacles in one split window than splits can nest.
 
-    The item's value is the size of the largest cluster of obstacles linked by
-    "in one split window" (``covproof.spacing``), its bound the nesting levels
-    the group size allows; the note names the closest pair of that cluster.
+    The item's value is the size of the largest set of obstacles reaching into
+    one strip and pairwise "in one split window" (``covproof.spacing.nesting_sets``),
+    its bound the nesting levels the group size allows; the note names the
+    closest pair of that set.
     """
     obs = layout.obstacles
-    clusters = window_clusters(params, obs)
-    largest = clusters[0] if clusters else ()
+    strips = [(st.x_min, st.x_max) for st in plan_strips(params, layout)]
+    sets = nesting_sets(params, obs, strips)
+    largest = sets[0] if sets else ()
     window = split_window(params)
     note = (
         f"split window: closer than the strip width {params.width:.3g} m across and "
@@ -356,7 +359,7 @@ def _window_item(params: Params, layout: Layout, cap: int) -> dict[str, Any]:
             f"(closest: {i} and {j}, {across:.3g} m across, {along:.3g} m along)"
         )
     item = _item(
-        f"{NESTING} (largest cluster: {len(largest)})",
+        f"{NESTING} (most in one strip's window: {len(largest)})",
         float(len(largest)),
         float(cap),
         False,

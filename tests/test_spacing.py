@@ -127,8 +127,27 @@ def test_prm_allows_a_nested_split_for_twelve_robots_but_not_two() -> None:
     q = P.with_(N=12)
     two = layout_of(square(6, 20), square(6, 26))
     assert layout_outside(q, two) == ()
-    three = layout_of(square(6, 20), square(6, 26), square(6, 32))
+    three = layout_of(square(6, 20), square(6, 24.5), square(6, 29))  # pairwise < 9.47 m
     assert layout_outside(q, three) == (NESTING,)
+
+
+def test_a_chain_of_obstacles_each_a_window_from_the_next_nests_only_two_deep() -> None:
+    # 20, 26, 32: the first and the third are 11 m apart along the strip, more
+    # than the window, so the split around the first has ended before the third
+    # is met (review of the union-find reading, which refused this for N = 12).
+    chain = layout_of(square(6, 20), square(6, 26), square(6, 32))
+    assert layout_outside(P.with_(N=12), chain) == ()
+    assert layout_outside(P, chain) == (NESTING,)  # ten robots still cannot nest one
+
+
+def test_obstacles_in_different_strips_are_never_split_around_together() -> None:
+    # Field 26.4 m wide: strips [0, 13.2] and [13.2, 26.4]. Each obstacle lies
+    # wholly in its own strip, 12 m apart across (less than a strip width).
+    apart = layout_of(box(2, 10, 4, 12), box(16, 10, 18, 12))
+    assert layout_outside(P, apart) == ()
+    # An obstacle straddling the strips' boundary is met in both.
+    straddling = layout_of(box(2, 10, 4, 12), box(12, 14, 14.5, 16))
+    assert layout_outside(P, straddling) == (NESTING,)
 
 
 def test_the_corridor_reading_keeps_only_the_gap() -> None:
