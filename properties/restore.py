@@ -190,6 +190,48 @@ def next_split(
     return None
 
 
+def split_spans(trace: Trace) -> list[tuple[float, float, tuple[int, int] | None]]:
+    """Every split as ``(t_split, t_rejoin, group)``; ``t_rejoin`` is inf if it never rejoined.
+
+    A split is matched with the first later ``rejoin`` of the same group and
+    obstacle (an obstacle splits a group at most once per strip).
+    """
+    rejoins = [(e.t, event_group(e), e.data.get("obstacle")) for e in trace.events_of("rejoin")]
+    spans = []
+    for e in trace.events_of("split"):
+        group, ob = event_group(e), e.data.get("obstacle")
+        t_back = next(
+            (t for t, g, o in rejoins if t >= e.t and g == group and o == ob), float("inf")
+        )
+        spans.append((e.t, t_back, group))
+    return spans
+
+
+def nesting_at(
+    spans: list[tuple[float, float, tuple[int, int] | None]], t: float, group: tuple[int, int]
+) -> tuple[tuple[int, int] | None, float]:
+    """The splits open at a rejoin of ``group`` at ``t``: an enclosing one, and when the nested ones end.
+
+    Returns ``(enclosing, t_start)``: ``enclosing`` is the group of a split
+    still open round ``group`` (its half is still stretched round that
+    obstacle, §2.4; the enclosing rejoin judges these robots), else ``None``;
+    ``t_start`` is when the last split nested inside ``group`` and open at
+    ``t`` rejoins (``t`` if none): until then the algorithm still deforms
+    part of the formation for that obstacle (§2.3), so the restoration is
+    measured from there.
+    """
+    lo, hi = group
+    enclosing, t_start = None, t
+    for ts, tb, g in spans:
+        if g is None or g == group or not ts <= t < tb:
+            continue
+        if g[0] <= lo and hi <= g[1]:
+            enclosing = g
+        elif lo <= g[0] and g[1] <= hi:
+            t_start = max(t_start, tb)
+    return enclosing, t_start
+
+
 def restoration(
     trace: Trace,
     t_rejoin: float,
@@ -342,6 +384,7 @@ def check_frm(
     results: list[dict[str, Any]] = []
     judges: list[tuple[int, Generator[Request, Any, dict[str, Any]]]] = []
     splits = [(e.t, event_group(e)) for e in trace.events_of("split")]
+    spans = split_spans(trace)
     for e in trace.events_of("rejoin"):
         group = event_group(e)
         lo, hi = group if group is not None else (0, trace.n_robots - 1)
@@ -361,13 +404,22 @@ def check_frm(
                 }
             )
             continue
-        row: dict[str, Any] = {"robots": [int(robots[0]), int(robots[-1])]}
-        t_split = next_split(splits, e.t, robots)
+        row: dict[str, Any] = {"robots": [int(robots[0]), int(robots[-1])], "t_rejoin": e.t}
+        enclosing, t_start = nesting_at(spans, e.t, (int(robots[0]), int(robots[-1])))
+        if enclosing is not None:
+            results.append({**row, "restored": False, "judged": False, "inside": list(enclosing)})
+            continue
+        if t_start >= phase.t1:
+            results.append({**row, "restored": False, "judged": False, "t_nested": t_start})
+            continue
+        if t_start > e.t:
+            row["t_nested"] = t_start
+        t_split = next_split(splits, t_start, robots)
         if t_split is not None and t_split < phase.t1:
             row["t_next_split"] = t_split
         results.append(row)
         judges.append(
-            (len(results) - 1, restoration(trace, e.t, robots, phase, tol, dist, t_split))
+            (len(results) - 1, restoration(trace, t_start, robots, phase, tol, dist, t_split))
         )
     judged_rows = _search_together([j for _, j in judges], tol)
     for (row, _), res in zip(judges, judged_rows, strict=True):
@@ -389,6 +441,10 @@ def check_frm(
             window_end=r["t_end"],
         )
         msg = f"after the rejoin at t = {r['t_rejoin']:.3f} s, robots {lo}-{hi} did not return within {tol:.3g} m of the preferred formation within {dist:.3g} m of travel (closest: {r['deviation']:.3g} m at t = {r['t_best']:.3f} s)"
+        if "t_nested" in r:
+            msg += (
+                f", measured from t = {r['t_nested']:.3f} s, when the split nested in it rejoined"
+            )
         return make_verdict("FRM", "violated", None, witness, msg, details)
     judged = [r for r in results if r["restored"]]
     margin = min((dist - r["travel"] for r in judged), default=None)
@@ -398,9 +454,15 @@ def check_frm(
         msg = f"the preferred formation (tolerance {tol:.3g} m) was restored after {len(judged)} rejoin(s) within {dist:.3g} m of travel"
         if margin is not None:
             msg += f" (margin {margin:.3g} m)"
-        cut = sum(1 for r in unjudged if "t_next_split" in r)
-        if len(unjudged) > cut:
-            msg += f"; {len(unjudged) - cut} rejoin(s) too close to a strip end to judge"
+        inside = sum(1 for r in unjudged if "inside" in r)
+        cut = sum(1 for r in unjudged if "t_next_split" in r and "inside" not in r)
+        if len(unjudged) > cut + inside:
+            msg += f"; {len(unjudged) - cut - inside} rejoin(s) too close to a strip end to judge"
         if cut:
             msg += f"; {cut} rejoin(s) not judged: the group split again (next obstacle) before restoring"
+        if inside:
+            msg += f"; {inside} nested rejoin(s) judged with their enclosing rejoin"
+        nested = sum(1 for r in results if "t_nested" in r)
+        if nested:
+            msg += f"; {nested} rejoin(s) judged from when the split nested in them rejoined"
     return make_verdict("FRM", "holds", margin, None, msg, details)

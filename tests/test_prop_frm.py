@@ -321,3 +321,74 @@ def test_a_split_of_other_robots_does_not_excuse_a_rejoined_group() -> None:
         trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
     )
     assert check_frm(t).verdict == "violated"
+
+
+def nested_trace(moved: int, back_at: float, events_mid: list):
+    """Robot ``moved`` 1 m off from t = 15 s until ``back_at``; the given splits and rejoins."""
+    trace, times = formation_trace(lambda t: 0.0 * t)
+    pos = trace.positions.copy()
+    pos[:, moved, 0] += np.where((times >= 15.0) & (times < back_at), 1.0, 0.0)
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        *events_mid,
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    return make_trace(pos, times, params=P, layout=trace.layout, events=events, strips=trace.strips)
+
+
+#: The top-level pair meets at 20 s while the left half's nested split stays open until 30 s.
+TOP_FIRST = [
+    event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+    event(12.0, "split", (1, 2), group=[0, 4], obstacle=1),
+    event(20.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),
+    event(30.0, "rejoin", (1, 2), group=[0, 4], obstacle=1),
+]
+
+
+def test_a_rejoin_with_a_nested_split_still_open_is_judged_from_when_that_rejoins() -> None:
+    # Robot 5 back at 40 s: 20 s after the top-level rejoin (10 m of travel,
+    # beyond 6.6 m), 10 s (5 m) after the nested one: the formation could not
+    # be back while the left half still went round its obstacle (seed 3 of
+    # the deep sample, docs/findings.md "Nested splits in the split-window
+    # distribution").
+    v = check_frm(nested_trace(5, 40.0, TOP_FIRST))
+    assert v.verdict == "holds", v.message
+    top = v.details["rejoins"][0]
+    assert top["t_nested"] == pytest.approx(30.0)
+    assert top["t_restored"] == pytest.approx(40.0, abs=0.3)
+    assert "nested in them rejoined" in v.message
+
+
+def test_a_rejoin_with_a_nested_split_open_is_still_judged_after_it() -> None:
+    # Back only at 50 s: 10 m after the nested rejoin too.
+    v = check_frm(nested_trace(5, 50.0, TOP_FIRST))
+    assert v.verdict == "violated"
+    assert "measured from t = 30.000 s" in v.message
+
+
+#: The left half's nested pair meets at 20 s inside the top-level split, open until 45 s.
+NESTED_FIRST = [
+    event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+    event(12.0, "split", (1, 2), group=[0, 4], obstacle=1),
+    event(20.0, "rejoin", (1, 2), group=[0, 4], obstacle=1),
+    event(45.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),
+]
+
+
+def test_a_nested_rejoin_inside_an_open_split_is_judged_with_the_enclosing_one() -> None:
+    # Robot 2 back at 40 s, 20 s after its nested rejoin but before the top-level one.
+    v = check_frm(nested_trace(2, 40.0, NESTED_FIRST))
+    assert v.verdict == "holds", v.message
+    nested, top = v.details["rejoins"]
+    assert nested["judged"] is False and nested["inside"] == [0, 9]
+    assert top["judged"] is True and top["restored"] is True
+    assert "judged with their enclosing rejoin" in v.message
+
+
+def test_a_nested_rejoin_s_robots_are_judged_by_the_enclosing_rejoin() -> None:
+    # Robot 2 off until the end: the top-level rejoin at 45 s finds it.
+    v = check_frm(nested_trace(2, 99.0, NESTED_FIRST))
+    assert v.verdict == "violated"
+    assert "rejoin at t = 45.000 s" in v.message

@@ -81,6 +81,12 @@ F2_LAYOUTS = {
     "open-back-face-pocket-n10": 10,
     "open-frm-n10": 10,
     "open-three-triangles-stuck-n11": 11,
+    # the split-window distribution (docs/findings.md "Nested splits in the
+    # split-window distribution"): deep sample, hypothesis seeds 2 and 3
+    "nested-frm-n13": 13,
+    "open-nested-held-at-back-n12": 12,
+    "open-held-at-sliver-n14": 14,
+    "open-made-leader-pinned-n14": 14,
 }
 
 #: Stored F2 layouts that still break promises: exactly which (docs/findings.md F2).
@@ -97,6 +103,15 @@ F2_OPEN = {
     # the deep test's shrunk failure (hypothesis seed 1): a nested split's made
     # leader stays behind the first obstacle, the run ends stuck
     "open-three-triangles-stuck-n11": frozenset({"COV", "CON", "STK"}),
+    # nested middle robot 3 held by the rear rule at the back of the first
+    # obstacle, its nested partner gone on: stuck (mechanism G)
+    "open-nested-held-at-back-n12": frozenset({"COV", "CON", "STK"}),
+    # middle robot 9 beside a sliver, its neighbour hidden by the tip, its
+    # contour step backwards refused by the rear rule, its partner in place
+    "open-held-at-sliver-n14": frozenset({"COV", "CON", "STK"}),
+    # made leader 7 pinned against the second obstacle, 3.7 m from the first
+    # one whose edge it is to follow (§2.3)
+    "open-made-leader-pinned-n14": frozenset({"COV", "CON", "STK"}),
 }
 
 
@@ -196,3 +211,17 @@ def test_generated_sparse_layouts_keep_the_promises(case) -> None:
         assert set(found) <= F1_PROMISES, found  # F1: the band beside a dead end
     else:
         assert found == {}
+
+
+def test_a_rejoin_with_its_nested_split_still_open_is_judged_once_that_rejoins() -> None:
+    """N = 13 (deep sample, hypothesis seed 3): the top-level pair meets at
+    27.6 s while the left half's nested split stays open until 42.8 s; FRM
+    judged the whole formation from 27.6 s and found it 0.49 m off, the half
+    still going round its obstacle. It is judged from 42.8 s now, and holds."""
+    layout = load_layout(DATA / "nested-frm-n13.geojson")
+    trace = simulate(Params(N=13), layout)
+    (frm,) = check_all(trace, ("FRM",))
+    assert frm.verdict == "holds", frm.message
+    top = frm.details["rejoins"][0]
+    assert top["t_rejoin"] == pytest.approx(27.6) and top["t_nested"] == pytest.approx(42.8)
+    assert top["restored"] is True
