@@ -109,7 +109,7 @@ F2_OPEN = {
     # middle robot 9 beside a sliver, its neighbour hidden by the tip, its
     # contour step backwards refused by the rear rule, its partner in place
     "open-held-at-sliver-n14": frozenset({"COV", "CON", "STK"}),
-    # made leader 7 pinned against the second obstacle, 3.7 m from the first
+    # made leader 7 pinned against the second obstacle, 3.5 m from the first
     # one whose edge it is to follow (§2.3)
     "open-made-leader-pinned-n14": frozenset({"COV", "CON", "STK"}),
 }
@@ -184,8 +184,9 @@ DEEP = current_profile().name == "deep"
 
 @pytest.mark.xfail(
     DEEP,
-    # 1 of the 50 examples of hypothesis seed 1 still breaks a promise
-    # (docs/findings.md F2): other seeds' 50 often all pass, so an XPASS is no
+    # Of 50 examples drawn without shrinking, hypothesis seeds 1, 2, 3 break
+    # a promise in 0, 19 and 14 (docs/findings.md, "Nested splits in the
+    # split-window distribution"): some seeds' 50 all pass, so an XPASS is no
     # signal here.
     strict=False,
     raises=AssertionError,  # a broken promise, not a crash
