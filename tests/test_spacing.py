@@ -175,3 +175,24 @@ def test_stored_check_layouts_are_inside_the_layout_preconditions(name: str) -> 
     layout = load_layout(data / f"{name}.geojson")
     assert params.N == 10 and layout.obstacles
     assert layout_outside(params, layout) == ()
+
+
+@pytest.mark.parametrize(
+    ("name", "n"),
+    [
+        ("nested-frm-n13", 13),
+        ("open-nested-held-at-back-n12", 12),
+        ("open-held-at-sliver-n14", 14),
+        ("open-made-leader-pinned-n14", 14),
+    ],
+)
+def test_stored_nested_split_layouts_are_inside_the_layout_preconditions(name: str, n: int) -> None:
+    """The deep sample's layouts of docs/findings.md "Nested splits in the
+    split-window distribution" are inside PRM's layout items, nesting included."""
+    from pathlib import Path
+
+    from covproof.layout import load_layout
+
+    layout = load_layout(Path(__file__).resolve().parent / "data" / "f2" / f"{name}.geojson")
+    assert layout.obstacles
+    assert layout_outside(Params(N=n), layout) == ()
