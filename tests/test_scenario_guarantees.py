@@ -87,6 +87,9 @@ F2_LAYOUTS = {
     "open-nested-held-at-back-n12": 12,
     "open-held-at-sliver-n14": 14,
     "open-made-leader-pinned-n14": 14,
+    # `covproof check --examples 64 --seed 3` after the fifth session's merges
+    "open-straddling-dead-end-n10": 10,
+    "open-check-seed1-n10": 10,
 }
 
 #: Stored F2 layouts that still break promises: exactly which (docs/findings.md F2).
@@ -112,6 +115,12 @@ F2_OPEN = {
     # made leader 7 pinned against the second obstacle, 3.5 m from the first
     # one whose edge it is to follow (§2.3)
     "open-made-leader-pinned-n14": frozenset({"COV", "CON", "STK"}),
+    # `covproof check --seed 3`: one triangle straddling the strip boundary
+    # with its inner face 1.4 m inside; the leader projects twice, the run
+    # ends stuck at 217 s with the split never rejoined (links 8-9 at 16.1 m)
+    "open-straddling-dead-end-n10": frozenset({"COV", "OVL", "CON", "STK"}),
+    # `covproof check --seed 1`: links 2-3 at 3.60 m at 46.7 s (robot 3 wall-following, condition 1)
+    "open-check-seed1-n10": frozenset({"OVL", "CON"}),
 }
 
 
