@@ -321,3 +321,90 @@ def test_a_split_of_other_robots_does_not_excuse_a_rejoined_group() -> None:
         trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
     )
     assert check_frm(t).verdict == "violated"
+
+
+def test_a_split_at_the_rejoin_instant_is_not_a_next_split() -> None:
+    # Only a split *after* the rejoin ends its window (mutation round four,
+    # next_split 7: `ts < t` excused this violation).
+    from covproof.properties.restore import next_split
+
+    v = check_frm(split_again_trace(20.0, [0, 9]))
+    assert v.verdict == "violated"
+    robots = np.arange(0, 10)
+    assert next_split([(20.0, (0, 9))], 20.0, robots) is None
+    assert next_split([(20.0, (0, 9)), (20.5, (0, 9))], 20.0, robots) == 20.5
+
+
+# Mutation round four (issue 17): where the window ends decides the verdict.
+# Samples every 0.5853 s (0.293 m of travel); the distance 6.6 m is reached
+# 13.2 s after the rejoin at t = 20 s.
+
+
+@pytest.mark.parametrize("at, verdict", [(33.25, "violated"), (33.15, "holds")])
+def test_a_split_just_past_or_before_the_distance_decides_judgement(at, verdict) -> None:
+    # The split falls between samples, 0.025 m of travel after (or before) the
+    # distance: only the window's last, partial interval reaches the distance
+    # (restoration 43, 51 dropped it and called the rejoin not judged).
+    v = check_frm(split_again_trace(at, [0, 9]))
+    assert v.verdict == verdict
+    assert v.details["rejoins"][0]["judged"] is (verdict == "violated")
+
+
+def test_a_strip_end_just_past_the_distance_leaves_the_rejoin_judged() -> None:
+    trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
+    t_end = float(times[-1])  # a sample; the one before is 0.5853 s earlier
+    everyone = tuple(range(10))
+    for back, verdict in ((13.25, "violated"), (13.15, "holds")):
+        events = [
+            event(0, "start", everyone, strip=0),
+            event(10.0, "split", (4, 5), group=[0, 9]),
+            event(t_end - back, "rejoin", (4, 5), group=[0, 9]),
+            event(t_end, "strip_end", everyone, strip=0),
+            event(t_end, "finish", everyone),
+        ]
+        t = make_trace(
+            trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
+        )
+        assert check_frm(t).verdict == verdict, back
+
+
+@pytest.mark.parametrize("travel, verdict", [(6.7, "violated"), (6.5, "holds")])
+def test_restored_just_past_or_before_the_distance(travel, verdict) -> None:
+    # Robot 5 is 1.5 m off at the rejoin and back within 0.33 m after `travel`
+    # m, 0.1 m (a third of a sample interval) past or before the distance
+    # (restoration 61 cut the window an interval late).
+    rate = (1.5 - 0.33 / 0.9) / (travel / P.v)
+    trace, _ = formation_trace(lambda t: np.clip(1.5 - rate * (t - 20.0), 0.0, 1.5))
+    v = check_frm(trace)
+    assert v.verdict == verdict
+    if verdict == "holds":
+        assert v.margin == pytest.approx(6.6 - travel, abs=1e-6)
+
+
+def test_an_interval_whose_floor_but_not_minimum_is_within_tolerance_is_no_restoration() -> None:
+    # From t = 20 to 22 robots 5 and 6 swap a 1 m x-offset: each alone comes
+    # back to the formation in the interval (its floor is 0.1 m) but never
+    # together (deviation at least 0.4 m > 0.33 m). Robot 6 then returns from
+    # t = 24 to 30, within 0.33 m at t = 24 + 6 (1 - 0.3667) = 27.8 s
+    # (restoration 142 took the swap interval for the restoration).
+    times, pos, layout, strip = marching_formation(P, 60.0, samples=201)
+    pick = [0.0, 20.0, 22.0, 24.0, 30.0, 40.0, 60.0, float(times[-1])]
+    sel = np.array([int(np.argmin(abs(times - t))) for t in pick])
+    t_s = np.array(pick)
+    base = pos[sel] - np.array([0.0, 1.0]) * (times[sel] - t_s)[:, None, None] * P.v
+    base[:, 5, 0] += np.interp(t_s, [0, 15.0, 20.0, 22.0, 1e9], [0.0, 1.0, 1.0, 0.0, 0.0])
+    base[:, 6, 0] += np.interp(t_s, [0, 20.0, 22.0, 24.0, 30.0, 1e9], [0, 0, 1.0, 1.0, 0, 0])
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10, "split", (4, 5), group=[0, 9]),
+        event(20, "rejoin", (4, 5), group=[0, 9]),
+        event(t_s[-1], "finish", everyone),
+    ]
+    trace = make_trace(base, t_s, params=P, layout=layout, events=events, strips=(strip,))
+    v = check_frm(trace)
+    assert v.verdict == "holds"
+    t_ok = 24.0 + 6.0 * (1.0 - 0.33 / 0.9)
+    assert v.details["rejoins"][0]["t_restored"] == pytest.approx(t_ok, abs=1e-6)
+    assert v.details["rejoins"][0]["deviation"] <= 0.33 + 1e-9
+    assert v.margin == pytest.approx(6.6 - P.v * (t_ok - 20.0), abs=1e-6)

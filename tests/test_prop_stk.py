@@ -205,3 +205,101 @@ def test_the_worst_window_can_start_at_either_end_of_the_sweep(t0, t1, still, st
     g, s = window_progress(trace, Phase(Strip(0, -1.0, 5.0, 1), t0, t1), 20.0)
     np.testing.assert_allclose(g, [7.5, 7.5])
     np.testing.assert_allclose(s, [start, start])
+
+
+# Mutation round four (issue 17): the window's length decides the verdict.
+
+
+def test_the_baseline_progress_window_is_ten_spacings_at_its_own_speed() -> None:
+    # A longer window asks for less: a robot parked for less than it is not stuck.
+    from dataclasses import replace
+
+    from covproof.baseline import free_speed
+
+    p10 = Params()  # N = 10: free speed 0.14 m/s, not 1 (where / and * agree)
+    times = np.linspace(0.0, 100.0, 11)
+    pos = np.stack([np.column_stack([np.full(11, 3.0 * i), 0.5 * times]) for i in range(10)], 1)
+    trace = replace(make_trace(pos, times, params=p10), algorithm="rekleitis2004")
+    expected = 10.0 * p10.d / free_speed(p10)
+    assert progress_window(trace) == pytest.approx(expected, rel=1e-12)
+    assert expected > 10.0 * p10.d / p10.v  # not the paper's window
+
+
+def test_a_robot_parked_through_a_window_under_one_second_is_stuck() -> None:
+    # Window 0.5 s; robot 1 stands still from t = 50 to t = 51: no progress in
+    # [50, 50.5], so STK is violated however short the window is.
+    times = np.linspace(0.0, 100.0, 201)
+    pos = np.stack([np.column_stack([np.zeros(201), 0.5 * times])] * 2, axis=1)
+    pos[:, 1, 0] = 3.0
+    pos[:, 1, 1] = 0.5 * np.clip(times, None, 50.0) + 0.5 * np.clip(times - 51.0, 0.0, None)
+    v = check_stk(make_trace(pos, times, params=P), window=0.5)
+    assert v.verdict == "violated"
+    assert v.witness["robots"] == [1]
+    assert v.margin == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_sweep_of_zero_length_has_no_window_to_judge() -> None:
+    times, pos = marching()
+    trace = make_trace(pos, times, params=P)
+    strip = trace.strips[0]
+    gain, start = window_progress(trace, Phase(strip, 40.0, 40.0), 66.0)
+    assert gain.shape == (2,) and np.all(gain == np.inf)
+    assert start.shape == (2,) and np.all(start == 40.0)
+
+
+def projection_world(counts: tuple[int, int, int]):
+    """N = 6 (projection step (N/2 - 1) d / 8 = 0.825 m) on the strip x in [10, 16.6].
+
+    Three obstacles protrude past the leaders' boundaries: 1.0 m past x = 10
+    (leader 0), 1.0 m and 0.3 m past x = 16.6 (leader 5). Each needs
+    ceil((protrusion + 0.3 + 0.15) / 0.825) projections: 2, 2 and 1.
+    """
+    p = Params(N=6)
+    times = np.linspace(0, 200, 41)
+    xs = np.linspace(10.0, 16.6, 6)
+    pos = np.stack([np.column_stack([np.full_like(times, x), 0.5 * times]) for x in xs], axis=1)
+    obstacles = [
+        [(9.0, 30.0), (11.0, 32.0), (10.5, 34.0)],
+        [(15.5, 40.0), (17.6, 42.0), (15.7, 44.0)],
+        [(15.5, 50.0), (16.9, 52.0), (15.7, 54.0)],
+    ]
+    everyone = tuple(range(6))
+    events = [event(0, "start", everyone, strip=0)]
+    for j, (leader, t, count) in enumerate(zip((0, 5, 5), (61.0, 81.0, 101.0), counts)):
+        events.append(event(t, "dead_end", (leader,), obstacle=j))
+        events += [
+            event(t + 0.1 * c, "boundary_projection", (leader,), offset=0.825 * c, count=c)
+            for c in range(1, count + 1)
+        ]
+    events += [event(200, "strip_end", everyone, strip=0), event(200, "finish", everyone)]
+    return make_trace(
+        pos,
+        times,
+        params=p,
+        field=(0.0, 0.0, 30.0, 110.0),
+        obstacles=obstacles,
+        events=events,
+        strips=(Strip(0, 10.0, 16.6, 1),),
+    )
+
+
+def test_the_projections_a_protrusion_needs_are_exact() -> None:
+    # A larger need lets unbounded projections through (mutation round four:
+    # a smaller step, a 1 m floor on the protrusion, the side picked by y).
+    from covproof.properties.progress import projection_need
+
+    trace = projection_world((2, 2, 1))
+    assert [projection_need(trace, 0, 0, 61.0), projection_need(trace, 5, 1, 81.0)] == [2, 2]
+    assert projection_need(trace, 5, 2, 101.0) == 1
+    # At the sweep's first and last instants too.
+    assert projection_need(trace, 0, 0, 0.0) == 2
+    assert projection_need(trace, 5, 2, 200.0) == 1
+    assert check_stk(trace).verdict == "holds"
+
+
+@pytest.mark.parametrize("counts", [(3, 2, 1), (2, 3, 1), (2, 2, 2)])
+def test_one_projection_more_than_the_protrusion_needs_is_violated(counts) -> None:
+    v = check_stk(projection_world(counts))
+    assert v.verdict == "violated"
+    assert v.witness["reason"] == "projections beyond need"
+    assert v.witness["count"] == v.witness["bound"] + 1

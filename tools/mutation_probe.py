@@ -53,7 +53,9 @@ def mutants_of(modname: str, funcname: str) -> Iterator[tuple[int, str, str]]:
     code = Path(path).read_text("utf-8")
     _, mutations, _, _ = create_mutations(path, code)
     for fn, muts in group_by_top_level_node(mutations).items():
-        if fn.name.value != funcname:
+        # Module-level statements (constants) have no name; a class is probed whole.
+        name = getattr(getattr(fn, "name", None), "value", None)
+        if name != funcname:
             continue
         orig = cst.Module(body=[fn]).code
         for i, mu in enumerate(muts):
