@@ -173,3 +173,105 @@ def test_prm_margin_is_the_smallest_finite_item_margin() -> None:
     assert v.verdict == "holds"
     assert v.margin == pytest.approx(min(finite))
     assert v.margin == pytest.approx(0.7853981633974483 - 0.5)  # gamma < pi/4
+
+
+# Mutation round four (issue 17): items that decide PRM or whether a run is
+# inside the preconditions (a run outside them is no counterexample).
+
+
+def test_an_item_beyond_its_bound_by_more_than_a_billionth_is_violated() -> None:
+    from covproof.properties.preconditions import _item
+
+    # The band is 1e-9 of max(1, |value|, |bound|): 1e-9 here, not 2e-9.
+    assert _item("x <= 1", 1.0 + 1.5e-9, 1.0, False, "§")["status"] == "violated"
+    assert _item("x <= 1", 1.0 + 0.5e-9, 1.0, False, "§")["status"] == "holds"
+    assert _item("x < 1", 1.0 + 0.5e-9, 1.0, True, "§")["status"] == "boundary"
+
+
+def test_the_largest_obstacle_decides_the_diameter_item_and_the_layout_is_outside() -> None:
+    from covproof.properties.preconditions import DIAMETER, layout_outside, verdict_outside
+
+    small = regular_polygon(10, 20, 1.0, 8)
+    big = regular_polygon(30, 20, 3.5, 8)  # 7 m > (N/2 - 3) d = 6.6 m
+    for obstacles in ([small, big], [big, small]):
+        v = check_prm(still_trace(Params(), obstacles, field=(0.0, 0.0, 60.0, 40.0)))
+        assert v.verdict == "violated"
+        assert v.witness["value"] == pytest.approx(7.0)
+        assert verdict_outside(v) == (DIAMETER,)
+        layout = still_trace(Params(), obstacles, field=(0.0, 0.0, 60.0, 40.0)).layout
+        assert layout_outside(Params(), layout) == (DIAMETER,)
+    ok = check_prm(still_trace(Params(), [small], field=(0.0, 0.0, 60.0, 40.0)))
+    assert verdict_outside(ok) == ()
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.1])
+def test_a_non_convex_obstacle_is_outside_the_preconditions(scale: float) -> None:
+    # A notched square, 4 m and 0.4 m wide (hull area below 1 m^2 too).
+    from covproof.properties.preconditions import CONVEX, verdict_outside
+
+    from shapely.geometry import Polygon, box
+
+    from covproof.layout import Layout
+
+    notch = [(0, 0), (4, 0), (4, 4), (2, 1), (0, 4)]
+    poly = Polygon([(20 + scale * x, 20 + scale * y) for x, y in notch])
+    trace = still_trace(Params())
+    layout = Layout(box(0, 0, 40, 40), (poly,))  # the loader refuses it
+    v = check_prm(make_trace(trace.positions, trace.times, params=trace.params, layout=layout))
+    assert v.verdict == "violated"
+    assert CONVEX in verdict_outside(v)
+    item = next(it for it in v.details["items"] if it["key"] == CONVEX)
+    assert item["status"] == "violated"
+    assert item["value"] == pytest.approx(6.0 / 16.0, rel=1e-9)  # notch 6 of hull 16
+
+
+@pytest.mark.parametrize(
+    "splits",
+    [
+        [((1, 2), [0, 9]), ((5, 6), [2, 9])],  # 2 + 8, then 4 + 4
+        [((4, 5), [3, 9])],  # 2 + 5
+        [((4, 5), [0, 6])],  # 5 + 2
+        [((4, 5), None), ((1, 2), [0, 9])],  # a split without group first
+    ],
+)
+def test_a_subgroup_of_two_is_found_in_any_split(splits) -> None:
+    from covproof.properties.preconditions import SUBGROUP, verdict_outside
+
+    events = [event(0, "start", range(10), strip=0)]
+    for k, (robots, group) in enumerate(splits):
+        extra = {} if group is None else {"group": group}
+        events.append(event(1 + k, "split", robots, **extra))
+    events.append(event(5, "finish", range(10)))
+    v = check_prm(still_trace(Params(), events=events))
+    assert items_by_name(v)[SUBGROUP]["value"] == 2.0
+    assert SUBGROUP in verdict_outside(v)
+
+
+def test_subgroups_of_three_are_inside() -> None:
+    from covproof.properties.preconditions import SUBGROUP
+
+    events = [
+        event(0, "start", range(10), strip=0),
+        event(1, "split", (2, 3), group=[0, 9]),  # 3 + 7
+        event(5, "finish", range(10)),
+    ]
+    v = check_prm(still_trace(Params(), events=events))
+    assert items_by_name(v)[SUBGROUP]["status"] == "holds"
+    assert v.verdict == "holds"
+
+
+def test_a_refused_split_puts_the_run_outside() -> None:
+    from covproof.properties.preconditions import REFUSED, verdict_outside
+
+    events = [
+        event(0, "start", range(10), strip=0),
+        event(1, "split_refused", (4,), size=2),
+        event(2, "split_refused", (4,), size=2),
+        event(5, "finish", range(10)),
+    ]
+    v = check_prm(still_trace(Params(), events=events))
+    assert v.verdict == "violated"
+    assert verdict_outside(v) == (REFUSED,)
+    item = items_by_name(v)[REFUSED]
+    assert item["status"] == "violated" and item["margin"] == -2.0
+    assert v.margin == -2.0

@@ -303,3 +303,18 @@ def test_one_projection_more_than_the_protrusion_needs_is_violated(counts) -> No
     assert v.verdict == "violated"
     assert v.witness["reason"] == "projections beyond need"
     assert v.witness["count"] == v.witness["bound"] + 1
+
+
+def test_a_stuck_event_is_violated_even_if_a_finish_follows() -> None:
+    # check_stk 15, 17 (round four) read only `time_limit`: a hand-made or
+    # merged trace with `stuck` then `finish` passed.
+    times, pos = marching()
+    events = [
+        event(0, "start", (0, 1), strip=0),
+        event(150, "stuck", (0, 1), reason="stall"),
+        event(200, "strip_end", (0, 1), strip=0),
+        event(200, "finish", (0, 1)),
+    ]
+    v = check_stk(make_trace(pos, times, params=P, events=events))
+    assert v.verdict == "violated"
+    assert v.witness["event"] == "stuck"
