@@ -408,3 +408,50 @@ def test_an_interval_whose_floor_but_not_minimum_is_within_tolerance_is_no_resto
     assert v.details["rejoins"][0]["t_restored"] == pytest.approx(t_ok, abs=1e-6)
     assert v.details["rejoins"][0]["deviation"] <= 0.33 + 1e-9
     assert v.margin == pytest.approx(6.6 - P.v * (t_ok - 20.0), abs=1e-6)
+
+
+def rejoin_trace(robot: int, off: float, rejoin_events):
+    """Robot ``robot`` ``off`` m to the side from t = 15 s on; the given split/rejoin events."""
+    trace, times = formation_trace()
+    pos = trace.positions.copy()
+    pos[times >= 15.0, robot, 0] += off
+    everyone = tuple(range(10))
+    events = [event(0, "start", everyone, strip=0), *rejoin_events]
+    events += [event(times[-1], "strip_end", everyone, strip=0), event(times[-1], "finish", everyone)]
+    return make_trace(pos, times, params=P, layout=trace.layout, events=events, strips=trace.strips)
+
+
+@pytest.mark.parametrize("robot", [0, 9])
+def test_a_rejoin_without_group_judges_every_robot(robot: int) -> None:
+    # check_frm 30, 32 (round four) left robot 0 or robot N-1 out.
+    t = rejoin_trace(robot, 1.0, [event(10.0, "split", (4, 5)), event(20.0, "rejoin", (4, 5))])
+    assert check_frm(t).verdict == "violated"
+
+
+def test_the_tolerance_argument_is_used() -> None:
+    # Robot 5 0.1 m off: deviation 0.09 m, within the default 0.33 m but not 0.05 m.
+    t = rejoin_trace(5, 0.1, [event(10.0, "split", (4, 5)), event(20.0, "rejoin", (4, 5))])
+    assert check_frm(t).verdict == "holds"
+    v = check_frm(t, tolerance=0.05)
+    assert v.verdict == "violated"
+    assert v.witness["deviation"] == pytest.approx(0.09, abs=1e-9)
+
+
+def test_a_rejoin_outside_any_sweep_does_not_end_the_judgement() -> None:
+    # check_frm 87 (round four): `break` for `continue` skipped every later rejoin.
+    trace, times = formation_trace()
+    pos = trace.positions.copy()
+    pos[times >= 15.0, 5, 0] += 1.0
+    everyone = tuple(range(10))
+    events = [
+        event(0.5, "rejoin", (4, 5), group=[0, 9]),  # before the sweep starts
+        event(1.0, "start", everyone, strip=0),
+        event(10.0, "split", (4, 5), group=[0, 9]),
+        event(20.0, "rejoin", (4, 5), group=[0, 9]),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    t = make_trace(pos, times, params=P, layout=trace.layout, events=events, strips=trace.strips)
+    v = check_frm(t)
+    assert v.details["rejoins"][0]["note"] == "rejoin outside any strip sweep"
+    assert v.verdict == "violated"

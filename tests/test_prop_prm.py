@@ -275,3 +275,17 @@ def test_a_refused_split_puts_the_run_outside() -> None:
     item = items_by_name(v)[REFUSED]
     assert item["status"] == "violated" and item["margin"] == -2.0
     assert v.margin == -2.0
+
+
+def test_touching_obstacles_put_the_layout_outside() -> None:
+    from shapely.geometry import Polygon, box
+
+    from covproof.layout import Layout
+    from covproof.properties.preconditions import DISJOINT, SPACING, verdict_outside
+
+    a = Polygon([(10, 10), (12, 10), (12, 12), (10, 12)])
+    b = Polygon([(12, 10), (14, 10), (14, 12), (12, 12)])
+    trace = still_trace(Params())
+    layout = Layout(box(0, 0, 40, 40), (a, b))
+    v = check_prm(make_trace(trace.positions, trace.times, params=trace.params, layout=layout))
+    assert DISJOINT in verdict_outside(v) and SPACING in verdict_outside(v)
