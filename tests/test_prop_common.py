@@ -218,3 +218,20 @@ def test_witnesses_hold_plain_values() -> None:
     )
     assert w == {"time": 1.5, "robots": [2, 3], "d": 0.5, "p": [1.0, 2.0], "q": [1, [2]]}
     assert type(w["d"]) is float and type(w["robots"][0]) is int
+
+
+def test_sweep_phases_end_at_the_last_sample_and_keep_the_listed_strip() -> None:
+    # Round four (sweep_phases 4, 40, 92): an open sweep ended at the second
+    # sample; a start without `strip` read strip 1; with no events the phase
+    # used the whole field, not the trace's first strip.
+    pos = np.zeros((3, 2, 2)) + [[[0.0, 0.0], [1.0, 0.0]]]
+    trace = make_trace(
+        pos,
+        [0.0, 4.0, 10.0],
+        field=(0, 0, 12, 5),
+        events=[event(1.0, "start", (0, 1))],
+        strips=strips3(),
+    )
+    assert [(p.strip, p.t0, p.t1) for p in sweep_phases(trace)] == [(strips3()[0], 1.0, 10.0)]
+    bare = make_trace(pos, [0.0, 4.0, 10.0], field=(0, 0, 12, 5), events=[], strips=strips3())
+    assert [(p.strip, p.t0, p.t1) for p in sweep_phases(bare)] == [(strips3()[0], 0.0, 10.0)]

@@ -175,3 +175,9 @@ def test_stored_check_layouts_are_inside_the_layout_preconditions(name: str) -> 
     layout = load_layout(data / f"{name}.geojson")
     assert params.N == 10 and layout.obstacles
     assert layout_outside(params, layout) == ()
+
+
+def test_overlapping_boxes_have_zero_gaps() -> None:
+    # Round four (box_gaps 21, 28): a floor of 1 m (or none) on the gap along.
+    assert box_gaps((0.0, 0.0, 2.0, 2.0), (1.0, 1.0, 3.0, 3.0)) == (0.0, 0.0)
+    assert box_gaps((0.0, 0.0, 1.0, 1.0), (3.0, 1.5, 4.0, 2.0)) == (2.0, 0.5)
