@@ -181,3 +181,12 @@ def test_overlapping_boxes_have_zero_gaps() -> None:
     # Round four (box_gaps 21, 28): a floor of 1 m (or none) on the gap along.
     assert box_gaps((0.0, 0.0, 2.0, 2.0), (1.0, 1.0, 3.0, 3.0)) == (0.0, 0.0)
     assert box_gaps((0.0, 0.0, 1.0, 1.0), (3.0, 1.5, 4.0, 2.0)) == (2.0, 0.5)
+
+
+def test_the_largest_cluster_comes_first_whatever_its_indices() -> None:
+    # Round four (window_clusters 25, 27): sorted by index alone, a lone
+    # obstacle 0 came first and PRM saw a cluster of 1.
+    L = split_window(P)
+    far, a, b = square(6, 10 + 4 * L), square(6, 20), square(6, 26)
+    assert window_clusters(P, [far, a, b]) == [(1, 2), (0,)]
+    assert layout_outside(P, layout_of(far, a, b)) == (NESTING,)
