@@ -363,7 +363,12 @@ def test_a_strip_end_just_past_the_distance_leaves_the_rejoin_judged() -> None:
             event(t_end, "finish", everyone),
         ]
         t = make_trace(
-            trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
+            trace.positions,
+            times,
+            params=P,
+            layout=trace.layout,
+            events=events,
+            strips=trace.strips,
         )
         assert check_frm(t).verdict == verdict, back
 
@@ -417,7 +422,10 @@ def rejoin_trace(robot: int, off: float, rejoin_events):
     pos[times >= 15.0, robot, 0] += off
     everyone = tuple(range(10))
     events = [event(0, "start", everyone, strip=0), *rejoin_events]
-    events += [event(times[-1], "strip_end", everyone, strip=0), event(times[-1], "finish", everyone)]
+    events += [
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
     return make_trace(pos, times, params=P, layout=trace.layout, events=events, strips=trace.strips)
 
 

@@ -207,11 +207,10 @@ def test_the_largest_obstacle_decides_the_diameter_item_and_the_layout_is_outsid
 @pytest.mark.parametrize("scale", [1.0, 0.1])
 def test_a_non_convex_obstacle_is_outside_the_preconditions(scale: float) -> None:
     # A notched square, 4 m and 0.4 m wide (hull area below 1 m^2 too).
-    from covproof.properties.preconditions import CONVEX, verdict_outside
-
     from shapely.geometry import Polygon, box
 
     from covproof.layout import Layout
+    from covproof.properties.preconditions import CONVEX, verdict_outside
 
     notch = [(0, 0), (4, 0), (4, 4), (2, 1), (0, 4)]
     poly = Polygon([(20 + scale * x, 20 + scale * y) for x, y in notch])

@@ -265,7 +265,9 @@ def projection_world(counts: tuple[int, int, int]):
     ]
     everyone = tuple(range(6))
     events = [event(0, "start", everyone, strip=0)]
-    for j, (leader, t, count) in enumerate(zip((0, 5, 5), (61.0, 81.0, 101.0), counts)):
+    for j, (leader, t, count) in enumerate(
+        zip((0, 5, 5), (61.0, 81.0, 101.0), counts, strict=True)
+    ):
         events.append(event(t, "dead_end", (leader,), obstacle=j))
         events += [
             event(t + 0.1 * c, "boundary_projection", (leader,), offset=0.825 * c, count=c)
