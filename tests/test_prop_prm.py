@@ -288,3 +288,13 @@ def test_touching_obstacles_put_the_layout_outside() -> None:
     layout = Layout(box(0, 0, 40, 40), (a, b))
     v = check_prm(make_trace(trace.positions, trace.times, params=trace.params, layout=layout))
     assert DISJOINT in verdict_outside(v) and SPACING in verdict_outside(v)
+
+
+def test_the_diameter_reads_every_vertex_including_the_last() -> None:
+    # Round four (obstacle_diameter 4): `coords[:-2]` dropped the last vertex,
+    # here the far end of the only long chord.
+    from shapely.geometry import Polygon
+
+    assert obstacle_diameter(Polygon([(0, 0), (1, 0), (0.5, 7)])) == pytest.approx(
+        (0.5**2 + 7**2) ** 0.5
+    )

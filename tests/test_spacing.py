@@ -190,3 +190,10 @@ def test_the_largest_cluster_comes_first_whatever_its_indices() -> None:
     far, a, b = square(6, 10 + 4 * L), square(6, 20), square(6, 26)
     assert window_clusters(P, [far, a, b]) == [(1, 2), (0,)]
     assert layout_outside(P, layout_of(far, a, b)) == (NESTING,)
+
+
+def test_the_window_clearance_of_a_point_beside_the_box() -> None:
+    # Round four (window_clearance 3 read y for x): 30 m beside a 3 m box,
+    # level with it, the disc may reach 30 - 3 - width.
+    out = window_clearance(P, (0.0, 0.0, 3.0, 2.0), np.array([[30.0, 1.0], [1.0, 30.0]]))
+    assert out == pytest.approx([27.0 - P.width, 28.0 - split_window(P)])
