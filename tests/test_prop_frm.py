@@ -272,15 +272,17 @@ def assert_restoration_agrees_with_dense_sampling(seed: int) -> tuple[bool, bool
     return r["restored"], r["judged"]
 
 
-def split_again_trace(at: float, group: list[int]):
-    """Robot 5 1 m off from t = 15 s on; the rejoin at 20 s; a split at ``at``."""
+def split_again_trace(at: float, group: list[int], obstacle: int | None = 1):
+    """Robot 5 1 m off from t = 15 s on; the rejoin (obstacle 0) at 20 s; a split at ``at``."""
     trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
     everyone = tuple(range(10))
+    pair = (group[0] + group[1]) // 2 + np.array([0, 1])
+    again = {} if obstacle is None else {"obstacle": obstacle}
     events = [
         event(0, "start", everyone, strip=0),
-        event(10.0, "split", (4, 5), group=[0, 9]),
-        event(20.0, "rejoin", (4, 5), group=[0, 9]),
-        event(at, "split", (group[0] + group[1]) // 2 + np.array([0, 1]), group=group),
+        event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+        event(20.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),
+        event(at, "split", pair, group=group, **again),
         event(times[-1], "strip_end", everyone, strip=0),
         event(times[-1], "finish", everyone),
     ]
@@ -293,11 +295,42 @@ def test_a_group_that_splits_again_before_restoring_is_not_judged() -> None:
     # The next obstacle comes 1 s (0.5 m of travel) after the rejoin: from
     # then on the algorithm deforms the formation for it (found by `covproof
     # check --seed 2`, tests/data/f2/open-frm-n10). Not judged, as a strip end.
+    # With no other rejoin judged, FRM has judged nothing: undecided, not holds.
     v = check_frm(split_again_trace(21.0, [0, 9]))
-    assert v.verdict == "holds"
-    assert "split again" in v.message
+    assert v.verdict == "undecided"
+    assert "splitting again" in v.message
     assert v.details["rejoins"][0]["t_next_split"] == pytest.approx(21.0)
     assert v.details["rejoins"][0]["judged"] is False
+
+
+@pytest.mark.parametrize("obstacle", [0, None])
+def test_a_split_at_the_same_or_an_unnamed_obstacle_excuses_nothing(obstacle) -> None:
+    # Splitting again at the obstacle just passed is no next obstacle: a model
+    # that re-splits for ever would otherwise never have its formation judged.
+    v = check_frm(split_again_trace(21.0, [0, 9], obstacle=obstacle))
+    assert v.verdict == "violated"
+
+
+def test_a_cut_rejoin_beside_a_restored_one_still_holds() -> None:
+    trace, times = formation_trace(lambda t: np.where((t >= 55.0) & (t < 70.0), 1.0, 0.0))
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+        event(20.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),  # restored at once
+        event(50.0, "split", (4, 5), group=[0, 9], obstacle=1),
+        event(60.0, "rejoin", (4, 5), group=[0, 9], obstacle=1),  # robot 5 1 m off ...
+        event(61.0, "split", (4, 5), group=[0, 9], obstacle=2),  # ... the next obstacle
+        event(70.0, "rejoin", (4, 5), group=[0, 9], obstacle=2),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    t = make_trace(
+        trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
+    )
+    v = check_frm(t)
+    assert v.verdict == "holds", v.message
+    assert "1 rejoin(s) not judged: the group split again" in v.message
 
 
 def test_a_split_after_the_restoration_distance_does_not_excuse_it() -> None:
@@ -323,6 +356,77 @@ def test_a_split_of_other_robots_does_not_excuse_a_rejoined_group() -> None:
     assert check_frm(t).verdict == "violated"
 
 
+def nested_trace(moved: int, back_at: float, events_mid: list):
+    """Robot ``moved`` 1 m off from t = 15 s until ``back_at``; the given splits and rejoins."""
+    trace, times = formation_trace(lambda t: 0.0 * t)
+    pos = trace.positions.copy()
+    pos[:, moved, 0] += np.where((times >= 15.0) & (times < back_at), 1.0, 0.0)
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        *events_mid,
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    return make_trace(pos, times, params=P, layout=trace.layout, events=events, strips=trace.strips)
+
+
+#: The top-level pair meets at 20 s while the left half's nested split stays open until 30 s.
+TOP_FIRST = [
+    event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+    event(12.0, "split", (1, 2), group=[0, 4], obstacle=1),
+    event(20.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),
+    event(30.0, "rejoin", (1, 2), group=[0, 4], obstacle=1),
+]
+
+
+def test_a_rejoin_with_a_nested_split_still_open_is_judged_from_when_that_rejoins() -> None:
+    # Robot 5 back at 40 s: 20 s after the top-level rejoin (10 m of travel,
+    # beyond 6.6 m), 10 s (5 m) after the nested one: the formation could not
+    # be back while the left half still went round its obstacle (seed 3 of
+    # the deep sample, docs/findings.md "Nested splits in the split-window
+    # distribution").
+    v = check_frm(nested_trace(5, 40.0, TOP_FIRST))
+    assert v.verdict == "holds", v.message
+    top = v.details["rejoins"][0]
+    assert top["t_nested"] == pytest.approx(30.0)
+    assert top["t_restored"] == pytest.approx(40.0, abs=0.3)
+    assert "nested in them rejoined" in v.message
+
+
+def test_a_rejoin_with_a_nested_split_open_is_still_judged_after_it() -> None:
+    # Back only at 50 s: 10 m after the nested rejoin too.
+    v = check_frm(nested_trace(5, 50.0, TOP_FIRST))
+    assert v.verdict == "violated"
+    assert "measured from t = 30.000 s" in v.message
+
+
+#: The left half's nested pair meets at 20 s inside the top-level split, open until 45 s.
+NESTED_FIRST = [
+    event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+    event(12.0, "split", (1, 2), group=[0, 4], obstacle=1),
+    event(20.0, "rejoin", (1, 2), group=[0, 4], obstacle=1),
+    event(45.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),
+]
+
+
+def test_a_nested_rejoin_inside_an_open_split_is_judged_with_the_enclosing_one() -> None:
+    # Robot 2 back at 40 s, 20 s after its nested rejoin but before the top-level one.
+    v = check_frm(nested_trace(2, 40.0, NESTED_FIRST))
+    assert v.verdict == "holds", v.message
+    nested, top = v.details["rejoins"]
+    assert nested["judged"] is False and nested["inside"] == [0, 9]
+    assert top["judged"] is True and top["restored"] is True
+    assert "judged with their enclosing rejoin" in v.message
+
+
+def test_a_nested_rejoin_s_robots_are_judged_by_the_enclosing_rejoin() -> None:
+    # Robot 2 off until the end: the top-level rejoin at 45 s finds it.
+    v = check_frm(nested_trace(2, 99.0, NESTED_FIRST))
+    assert v.verdict == "violated"
+    assert "rejoin at t = 45.000 s" in v.message
+
+
 def test_a_split_at_the_rejoin_instant_is_not_a_next_split() -> None:
     # Only a split *after* the rejoin ends its window (mutation round four,
     # next_split 7: `ts < t` excused this violation).
@@ -331,8 +435,8 @@ def test_a_split_at_the_rejoin_instant_is_not_a_next_split() -> None:
     v = check_frm(split_again_trace(20.0, [0, 9]))
     assert v.verdict == "violated"
     robots = np.arange(0, 10)
-    assert next_split([(20.0, (0, 9))], 20.0, robots) is None
-    assert next_split([(20.0, (0, 9)), (20.5, (0, 9))], 20.0, robots) == 20.5
+    assert next_split([(20.0, (0, 9), 1)], 20.0, robots, 0) is None
+    assert next_split([(20.0, (0, 9), 1), (20.5, (0, 9), 1)], 20.0, robots, 0) == 20.5
 
 
 # Mutation round four (issue 17): where the window ends decides the verdict.
@@ -340,11 +444,12 @@ def test_a_split_at_the_rejoin_instant_is_not_a_next_split() -> None:
 # 13.2 s after the rejoin at t = 20 s.
 
 
-@pytest.mark.parametrize("at, verdict", [(33.25, "violated"), (33.15, "holds")])
+@pytest.mark.parametrize("at, verdict", [(33.25, "violated"), (33.15, "undecided")])
 def test_a_split_just_past_or_before_the_distance_decides_judgement(at, verdict) -> None:
     # The split falls between samples, 0.025 m of travel after (or before) the
     # distance: only the window's last, partial interval reaches the distance
-    # (restoration 43, 51 dropped it and called the rejoin not judged).
+    # (restoration 43, 51 dropped it and called the rejoin not judged; with
+    # every rejoin cut short FRM is undecided).
     v = check_frm(split_again_trace(at, [0, 9]))
     assert v.verdict == verdict
     assert v.details["rejoins"][0]["judged"] is (verdict == "violated")

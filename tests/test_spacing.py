@@ -127,8 +127,27 @@ def test_prm_allows_a_nested_split_for_twelve_robots_but_not_two() -> None:
     q = P.with_(N=12)
     two = layout_of(square(6, 20), square(6, 26))
     assert layout_outside(q, two) == ()
-    three = layout_of(square(6, 20), square(6, 26), square(6, 32))
+    three = layout_of(square(6, 20), square(6, 24.5), square(6, 29))  # pairwise < 9.47 m
     assert layout_outside(q, three) == (NESTING,)
+
+
+def test_a_chain_of_obstacles_each_a_window_from_the_next_nests_only_two_deep() -> None:
+    # 20, 26, 32: the first and the third are 11 m apart along the strip, more
+    # than the window, so the split around the first has ended before the third
+    # is met (review of the union-find reading, which refused this for N = 12).
+    chain = layout_of(square(6, 20), square(6, 26), square(6, 32))
+    assert layout_outside(P.with_(N=12), chain) == ()
+    assert layout_outside(P, chain) == (NESTING,)  # ten robots still cannot nest one
+
+
+def test_obstacles_in_different_strips_are_never_split_around_together() -> None:
+    # Field 26.4 m wide: strips [0, 13.2] and [13.2, 26.4]. Each obstacle lies
+    # wholly in its own strip, 12 m apart across (less than a strip width).
+    apart = layout_of(box(2, 10, 4, 12), box(16, 10, 18, 12))
+    assert layout_outside(P, apart) == ()
+    # An obstacle straddling the strips' boundary is met in both.
+    straddling = layout_of(box(2, 10, 4, 12), box(12, 14, 14.5, 16))
+    assert layout_outside(P, straddling) == (NESTING,)
 
 
 def test_the_corridor_reading_keeps_only_the_gap() -> None:
@@ -175,6 +194,27 @@ def test_stored_check_layouts_are_inside_the_layout_preconditions(name: str) -> 
     layout = load_layout(data / f"{name}.geojson")
     assert params.N == 10 and layout.obstacles
     assert layout_outside(params, layout) == ()
+
+
+@pytest.mark.parametrize(
+    ("name", "n"),
+    [
+        ("nested-frm-n13", 13),
+        ("open-nested-held-at-back-n12", 12),
+        ("open-held-at-sliver-n14", 14),
+        ("open-made-leader-pinned-n14", 14),
+    ],
+)
+def test_stored_nested_split_layouts_are_inside_the_layout_preconditions(name: str, n: int) -> None:
+    """The deep sample's layouts of docs/findings.md "Nested splits in the
+    split-window distribution" are inside PRM's layout items, nesting included."""
+    from pathlib import Path
+
+    from covproof.layout import load_layout
+
+    layout = load_layout(Path(__file__).resolve().parent / "data" / "f2" / f"{name}.geojson")
+    assert layout.obstacles
+    assert layout_outside(Params(N=n), layout) == ()
 
 
 def test_overlapping_boxes_have_zero_gaps() -> None:
