@@ -568,3 +568,25 @@ def test_a_rejoin_outside_any_sweep_does_not_end_the_judgement() -> None:
     v = check_frm(t)
     assert v.details["rejoins"][0]["note"] == "rejoin outside any strip sweep"
     assert v.verdict == "violated"
+
+
+@pytest.mark.parametrize("pair, group, excused", [((1, 2), [0, 3], False), ((6, 7), [5, 9], True)])
+def test_only_a_split_of_the_rejoined_robots_at_another_obstacle_excuses(pair, group, excused):
+    # next_split 15, 16 (round four, on the obstacle-aware rule): any split
+    # with a group, or one overlapping on one side only, excused the rejoin.
+    trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10.0, "split", (7, 8), group=[5, 9], obstacle=0),
+        event(20.0, "rejoin", (7, 8), group=[5, 9], obstacle=0),  # robot 5 is 1 m off
+        event(21.0, "split", pair, group=group, obstacle=1),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    t = make_trace(
+        trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
+    )
+    v = check_frm(t)
+    assert (v.verdict != "violated") is excused
+    assert v.details["rejoins"][0]["judged"] is not excused
