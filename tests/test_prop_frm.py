@@ -425,3 +425,168 @@ def test_a_nested_rejoin_s_robots_are_judged_by_the_enclosing_rejoin() -> None:
     v = check_frm(nested_trace(2, 99.0, NESTED_FIRST))
     assert v.verdict == "violated"
     assert "rejoin at t = 45.000 s" in v.message
+
+
+def test_a_split_at_the_rejoin_instant_is_not_a_next_split() -> None:
+    # Only a split *after* the rejoin ends its window (mutation round four,
+    # next_split 7: `ts < t` excused this violation).
+    from covproof.properties.restore import next_split
+
+    v = check_frm(split_again_trace(20.0, [0, 9]))
+    assert v.verdict == "violated"
+    robots = np.arange(0, 10)
+    assert next_split([(20.0, (0, 9), 1)], 20.0, robots, 0) is None
+    assert next_split([(20.0, (0, 9), 1), (20.5, (0, 9), 1)], 20.0, robots, 0) == 20.5
+
+
+# Mutation round four (issue 17): where the window ends decides the verdict.
+# Samples every 0.5853 s (0.293 m of travel); the distance 6.6 m is reached
+# 13.2 s after the rejoin at t = 20 s.
+
+
+@pytest.mark.parametrize("at, verdict", [(33.25, "violated"), (33.15, "undecided")])
+def test_a_split_just_past_or_before_the_distance_decides_judgement(at, verdict) -> None:
+    # The split falls between samples, 0.025 m of travel after (or before) the
+    # distance: only the window's last, partial interval reaches the distance
+    # (restoration 43, 51 dropped it and called the rejoin not judged; with
+    # every rejoin cut short FRM is undecided).
+    v = check_frm(split_again_trace(at, [0, 9]))
+    assert v.verdict == verdict
+    assert v.details["rejoins"][0]["judged"] is (verdict == "violated")
+
+
+def test_a_strip_end_just_past_the_distance_leaves_the_rejoin_judged() -> None:
+    trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
+    t_end = float(times[-1])  # a sample; the one before is 0.5853 s earlier
+    everyone = tuple(range(10))
+    for back, verdict in ((13.25, "violated"), (13.15, "holds")):
+        events = [
+            event(0, "start", everyone, strip=0),
+            event(10.0, "split", (4, 5), group=[0, 9]),
+            event(t_end - back, "rejoin", (4, 5), group=[0, 9]),
+            event(t_end, "strip_end", everyone, strip=0),
+            event(t_end, "finish", everyone),
+        ]
+        t = make_trace(
+            trace.positions,
+            times,
+            params=P,
+            layout=trace.layout,
+            events=events,
+            strips=trace.strips,
+        )
+        assert check_frm(t).verdict == verdict, back
+
+
+@pytest.mark.parametrize("travel, verdict", [(6.7, "violated"), (6.5, "holds")])
+def test_restored_just_past_or_before_the_distance(travel, verdict) -> None:
+    # Robot 5 is 1.5 m off at the rejoin and back within 0.33 m after `travel`
+    # m, 0.1 m (a third of a sample interval) past or before the distance
+    # (restoration 61 cut the window an interval late).
+    rate = (1.5 - 0.33 / 0.9) / (travel / P.v)
+    trace, _ = formation_trace(lambda t: np.clip(1.5 - rate * (t - 20.0), 0.0, 1.5))
+    v = check_frm(trace)
+    assert v.verdict == verdict
+    if verdict == "holds":
+        assert v.margin == pytest.approx(6.6 - travel, abs=1e-6)
+
+
+def test_an_interval_whose_floor_but_not_minimum_is_within_tolerance_is_no_restoration() -> None:
+    # From t = 20 to 22 robots 5 and 6 swap a 1 m x-offset: each alone comes
+    # back to the formation in the interval (its floor is 0.1 m) but never
+    # together (deviation at least 0.4 m > 0.33 m). Robot 6 then returns from
+    # t = 24 to 30, within 0.33 m at t = 24 + 6 (1 - 0.3667) = 27.8 s
+    # (restoration 142 took the swap interval for the restoration).
+    times, pos, layout, strip = marching_formation(P, 60.0, samples=201)
+    pick = [0.0, 20.0, 22.0, 24.0, 30.0, 40.0, 60.0, float(times[-1])]
+    sel = np.array([int(np.argmin(abs(times - t))) for t in pick])
+    t_s = np.array(pick)
+    base = pos[sel] - np.array([0.0, 1.0]) * (times[sel] - t_s)[:, None, None] * P.v
+    base[:, 5, 0] += np.interp(t_s, [0, 15.0, 20.0, 22.0, 1e9], [0.0, 1.0, 1.0, 0.0, 0.0])
+    base[:, 6, 0] += np.interp(t_s, [0, 20.0, 22.0, 24.0, 30.0, 1e9], [0, 0, 1.0, 1.0, 0, 0])
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10, "split", (4, 5), group=[0, 9]),
+        event(20, "rejoin", (4, 5), group=[0, 9]),
+        event(t_s[-1], "finish", everyone),
+    ]
+    trace = make_trace(base, t_s, params=P, layout=layout, events=events, strips=(strip,))
+    v = check_frm(trace)
+    assert v.verdict == "holds"
+    t_ok = 24.0 + 6.0 * (1.0 - 0.33 / 0.9)
+    assert v.details["rejoins"][0]["t_restored"] == pytest.approx(t_ok, abs=1e-6)
+    assert v.details["rejoins"][0]["deviation"] <= 0.33 + 1e-9
+    assert v.margin == pytest.approx(6.6 - P.v * (t_ok - 20.0), abs=1e-6)
+
+
+def rejoin_trace(robot: int, off: float, rejoin_events):
+    """Robot ``robot`` ``off`` m to the side from t = 15 s on; the given split/rejoin events."""
+    trace, times = formation_trace()
+    pos = trace.positions.copy()
+    pos[times >= 15.0, robot, 0] += off
+    everyone = tuple(range(10))
+    events = [event(0, "start", everyone, strip=0), *rejoin_events]
+    events += [
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    return make_trace(pos, times, params=P, layout=trace.layout, events=events, strips=trace.strips)
+
+
+@pytest.mark.parametrize("robot", [0, 9])
+def test_a_rejoin_without_group_judges_every_robot(robot: int) -> None:
+    # check_frm 30, 32 (round four) left robot 0 or robot N-1 out.
+    t = rejoin_trace(robot, 1.0, [event(10.0, "split", (4, 5)), event(20.0, "rejoin", (4, 5))])
+    assert check_frm(t).verdict == "violated"
+
+
+def test_the_tolerance_argument_is_used() -> None:
+    # Robot 5 0.1 m off: deviation 0.09 m, within the default 0.33 m but not 0.05 m.
+    t = rejoin_trace(5, 0.1, [event(10.0, "split", (4, 5)), event(20.0, "rejoin", (4, 5))])
+    assert check_frm(t).verdict == "holds"
+    v = check_frm(t, tolerance=0.05)
+    assert v.verdict == "violated"
+    assert v.witness["deviation"] == pytest.approx(0.09, abs=1e-9)
+
+
+def test_a_rejoin_outside_any_sweep_does_not_end_the_judgement() -> None:
+    # check_frm 87 (round four): `break` for `continue` skipped every later rejoin.
+    trace, times = formation_trace()
+    pos = trace.positions.copy()
+    pos[times >= 15.0, 5, 0] += 1.0
+    everyone = tuple(range(10))
+    events = [
+        event(0.5, "rejoin", (4, 5), group=[0, 9]),  # before the sweep starts
+        event(1.0, "start", everyone, strip=0),
+        event(10.0, "split", (4, 5), group=[0, 9]),
+        event(20.0, "rejoin", (4, 5), group=[0, 9]),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    t = make_trace(pos, times, params=P, layout=trace.layout, events=events, strips=trace.strips)
+    v = check_frm(t)
+    assert v.details["rejoins"][0]["note"] == "rejoin outside any strip sweep"
+    assert v.verdict == "violated"
+
+
+@pytest.mark.parametrize("pair, group, excused", [((1, 2), [0, 3], False), ((6, 7), [5, 9], True)])
+def test_only_a_split_of_the_rejoined_robots_at_another_obstacle_excuses(pair, group, excused):
+    # next_split 15, 16 (round four, on the obstacle-aware rule): any split
+    # with a group, or one overlapping on one side only, excused the rejoin.
+    trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
+    everyone = tuple(range(10))
+    events = [
+        event(0, "start", everyone, strip=0),
+        event(10.0, "split", (7, 8), group=[5, 9], obstacle=0),
+        event(20.0, "rejoin", (7, 8), group=[5, 9], obstacle=0),  # robot 5 is 1 m off
+        event(21.0, "split", pair, group=group, obstacle=1),
+        event(times[-1], "strip_end", everyone, strip=0),
+        event(times[-1], "finish", everyone),
+    ]
+    t = make_trace(
+        trace.positions, times, params=P, layout=trace.layout, events=events, strips=trace.strips
+    )
+    v = check_frm(t)
+    assert (v.verdict != "violated") is excused
+    assert v.details["rejoins"][0]["judged"] is not excused

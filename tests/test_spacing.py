@@ -215,3 +215,25 @@ def test_stored_nested_split_layouts_are_inside_the_layout_preconditions(name: s
     layout = load_layout(Path(__file__).resolve().parent / "data" / "f2" / f"{name}.geojson")
     assert layout.obstacles
     assert layout_outside(Params(N=n), layout) == ()
+
+
+def test_overlapping_boxes_have_zero_gaps() -> None:
+    # Round four (box_gaps 21, 28): a floor of 1 m (or none) on the gap along.
+    assert box_gaps((0.0, 0.0, 2.0, 2.0), (1.0, 1.0, 3.0, 3.0)) == (0.0, 0.0)
+    assert box_gaps((0.0, 0.0, 1.0, 1.0), (3.0, 1.5, 4.0, 2.0)) == (2.0, 0.5)
+
+
+def test_the_largest_cluster_comes_first_whatever_its_indices() -> None:
+    # Round four (window_clusters 25, 27): sorted by index alone, a lone
+    # obstacle 0 came first and PRM saw a cluster of 1.
+    L = split_window(P)
+    far, a, b = square(6, 10 + 4 * L), square(6, 20), square(6, 26)
+    assert window_clusters(P, [far, a, b]) == [(1, 2), (0,)]
+    assert layout_outside(P, layout_of(far, a, b)) == (NESTING,)
+
+
+def test_the_window_clearance_of_a_point_beside_the_box() -> None:
+    # Round four (window_clearance 3 read y for x): 30 m beside a 3 m box,
+    # level with it, the disc may reach 30 - 3 - width.
+    out = window_clearance(P, (0.0, 0.0, 3.0, 2.0), np.array([[30.0, 1.0], [1.0, 30.0]]))
+    assert out == pytest.approx([27.0 - P.width, 28.0 - split_window(P)])
