@@ -252,13 +252,16 @@ def test_missing_layout_file(tmp_path: Path, capsys: pytest.CaptureFixture[str])
 
 def test_a_valid_hand_written_layout_is_accepted(tmp_path: Path) -> None:
     # The negative cases above are only meaningful if the same builders make a good file.
+    from covproof.geo import LayoutWarning
     from covproof.layout import load_layout
 
     path = tmp_path / "ok.geojson"
     path.write_text(
         json.dumps(collection(field_feature(FIELD), obstacle_feature(SQUARE))), encoding="utf-8"
     )
-    layout = load_layout(path)
+    # metre coordinates with no CRS: read as local metres, and the user is told so
+    with pytest.warns(LayoutWarning, match="look like metres"):
+        layout = load_layout(path)
     assert layout.bounds == (0.0, 0.0, 20.0, 30.0)
     assert len(layout.obstacles) == 1
     assert math.isclose(layout.obstacles[0].area, 4.0)
