@@ -590,3 +590,20 @@ def test_only_a_split_of_the_rejoined_robots_at_another_obstacle_excuses(pair, g
     v = check_frm(t)
     assert (v.verdict != "violated") is excused
     assert v.details["rejoins"][0]["judged"] is not excused
+
+
+def test_a_split_overlapping_the_rejoined_group_on_one_side_does_not_postpone_its_judgement() -> (
+    None
+):
+    # Splits nest (a subgroup's split lies inside its group's); one of robots
+    # 3-6 reaching across the rejoined group 5-9 is neither nested in it nor
+    # enclosing it, so it cannot delay when the formation of 5-9 is judged:
+    # robot 7 back only at 40 s, 10 m after the rejoin at 20 s, is violated.
+    partial = [
+        event(10.0, "split", (6, 7), group=[5, 9], obstacle=0),
+        event(12.0, "split", (4, 5), group=[3, 6], obstacle=1),
+        event(20.0, "rejoin", (6, 7), group=[5, 9], obstacle=0),
+        event(38.0, "rejoin", (4, 5), group=[3, 6], obstacle=1),
+    ]
+    v = check_frm(nested_trace(7, 40.0, partial))
+    assert v.verdict == "violated", v.message

@@ -237,3 +237,20 @@ def test_the_window_clearance_of_a_point_beside_the_box() -> None:
     # level with it, the disc may reach 30 - 3 - width.
     out = window_clearance(P, (0.0, 0.0, 3.0, 2.0), np.array([[30.0, 1.0], [1.0, 30.0]]))
     assert out == pytest.approx([27.0 - P.width, 28.0 - split_window(P)])
+
+
+def test_strip_membership_reads_the_obstacles_extent_across_the_strips() -> None:
+    # A in strip 0 lies high along the strip (y 20-22 > the strip boundary's
+    # x = 13.2): only its x extent says which strips it reaches into.
+    apart = layout_of(box(2, 20, 4, 22), box(16, 22, 18, 24))
+    assert layout_outside(P, apart) == ()
+
+
+def test_the_fullest_strip_decides_wherever_it_lies() -> None:
+    # One obstacle in strip 0, two in one window in strip 1 (N = 10: one too
+    # many): PRM must report the pair, not the strip that comes first.
+    lay = layout_of(box(2, 10, 4, 12), box(16, 30, 18, 32), box(16, 36, 18, 38))
+    assert layout_outside(P, lay) == (NESTING,)
+    v = check_prm(_trace(P, lay))
+    item = next(it for it in v.details["items"] if it["key"] == NESTING)
+    assert item["value"] == 2.0 and "obstacles 1, 2 in one window" in item["note"]
