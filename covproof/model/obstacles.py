@@ -41,30 +41,28 @@ class ObstacleTable:
 
     @classmethod
     def from_polygons(cls, polygons: list[Polygon]) -> ObstacleTable:
-        rings = [ccw_ring(poly) for poly in polygons]
-        width = max((len(r) for r in rings), default=1)
-        verts = np.zeros((len(rings), width, 2))
-        for o, ring in enumerate(rings):
-            verts[o, : len(ring)] = ring
-            verts[o, len(ring) :] = ring[-1]
-        counts = np.array([len(r) for r in rings], dtype=np.int64)
+        verts, counts = padded([ccw_ring(poly) for poly in polygons])
         boxes = (
             np.array([poly.bounds for poly in polygons], dtype=float).reshape(-1, 4)
             if polygons
             else np.empty((0, 4))
         )
-        stored = [stored_ring(poly) for poly in polygons]
-        ring_width = max((len(r) for r in stored), default=1)
-        rings = np.zeros((len(stored), ring_width, 2))
-        for o, ring in enumerate(stored):
-            rings[o, : len(ring)] = ring
-            rings[o, len(ring) :] = ring[-1]
-        ring_counts = np.array([len(r) for r in stored], dtype=np.int64)
+        rings, ring_counts = padded([stored_ring(poly) for poly in polygons])
         return cls(verts, counts, boxes, rings, ring_counts)
 
     @property
     def n(self) -> int:
         return len(self.counts)
+
+
+def padded(rings: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Rings of different lengths as one ``(n, width, 2)`` array, each padded with its last vertex, and their lengths."""
+    width = max((len(r) for r in rings), default=1)
+    out = np.zeros((len(rings), width, 2))
+    for o, ring in enumerate(rings):
+        out[o, : len(ring)] = ring
+        out[o, len(ring) :] = ring[-1]
+    return out, np.array([len(r) for r in rings], dtype=np.int64)
 
 
 def ccw_ring(poly: Polygon) -> np.ndarray:
