@@ -288,26 +288,22 @@ def parse_codes(text: str | None) -> tuple[str, ...]:
 
 
 def write_campaign_page(
-    result: CampaignResult,
-    files: Any,
-    prm: Any,
-    out: Path,
-    html_path: Path | None,
+    doc: dict[str, Any],
+    out: Path | None,
+    html_path: Path,
     bounds: bool,
     console: Console,
 ) -> None:
-    """With ``--html``, the campaign report (the summary itself is written with the files).
+    """With ``--html``, the campaign report from the summary ``doc``.
 
-    Nothing found: nothing is written into ``out``; the page is made from the
-    summary in memory.
+    ``out`` is the counterexample's folder, ``None`` when nothing was found
+    (then nothing is written there; the page is made from the summary in
+    memory).
     """
-    if html_path is not None:
-        from covproof.campaign import campaign_summary
-        from covproof.cli.report import write_campaign_report
+    from covproof.cli.report import write_campaign_report
 
-        doc = campaign_summary(result, files, prm, folder=out)
-        write_campaign_report(doc, out if files is not None else None, html_path, bounds)
-        console.print(f"wrote {escape(str(html_path))}")
+    write_campaign_report(doc, out, html_path, bounds)
+    console.print(f"wrote {escape(str(html_path))}")
 
 
 @click.command("check")
@@ -541,14 +537,16 @@ def command(
             out,
             summary=lambda f, stage: write_campaign_summary(result, stage, f, prm, folder=out),
         )
-    write_campaign_page(result, files, prm, out, html_path, bounds, console)
-    if as_json:
+    if html_path is not None or as_json:
         # The same document as the check-seedS.campaign.json written beside a
-        # counterexample: one schema for a campaign's summary.
+        # counterexample: one schema for a campaign's summary, built once.
         from covproof.campaign import campaign_summary
 
         doc = campaign_summary(result, files, prm, folder=out)
-        click.echo(json.dumps(doc, indent=2, allow_nan=False))
+        if html_path is not None:
+            write_campaign_page(doc, out if files is not None else None, html_path, bounds, console)
+        if as_json:
+            click.echo(json.dumps(doc, indent=2, allow_nan=False))
     if cx is None:
         inside = result.tried - result.outside
         where = (
