@@ -33,6 +33,7 @@ from covproof.properties.common import (
     Phase,
     TraceDataError,
     event_group,
+    event_number,
     make_verdict,
     phase_at,
     positions_at,
@@ -198,9 +199,10 @@ def next_split(
 
 
 def event_obstacle(e: Event) -> int | None:
-    """The obstacle index an event names, or ``None``."""
-    ob = e.data.get("obstacle")
-    return int(ob) if isinstance(ob, int | np.integer) and not isinstance(ob, bool) else None
+    """The obstacle index an event names, or ``None`` if it names none (bad data is a TraceDataError)."""
+    if "obstacle" not in e.data:
+        return None
+    return int(event_number(e, "obstacle", -1.0))
 
 
 def split_spans(trace: Trace) -> list[tuple[float, float, tuple[int, int] | None]]:
@@ -209,10 +211,10 @@ def split_spans(trace: Trace) -> list[tuple[float, float, tuple[int, int] | None
     A split is matched with the first later ``rejoin`` of the same group and
     obstacle (an obstacle splits a group at most once per strip).
     """
-    rejoins = [(e.t, event_group(e), e.data.get("obstacle")) for e in trace.events_of("rejoin")]
+    rejoins = [(e.t, event_group(e), event_obstacle(e)) for e in trace.events_of("rejoin")]
     spans = []
     for e in trace.events_of("split"):
-        group, ob = event_group(e), e.data.get("obstacle")
+        group, ob = event_group(e), event_obstacle(e)
         t_back = next(
             (t for t, g, o in rejoins if t >= e.t and g == group and o == ob), float("inf")
         )
