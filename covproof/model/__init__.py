@@ -11,7 +11,6 @@ the control periods and records the trace. The rest, bottom up:
   answered by compiled kernels (:mod:`~covproof.model.kernels`,
   :mod:`~covproof.model.kernels_jump`) on an :class:`~covproof.model.obstacles.ObstacleTable`,
   loaded by :mod:`~covproof.model.compiled` (cache folder, the announced first compile);
-- :mod:`~covproof.model.sensing`: every robot's observation in one compiled call;
 - :mod:`~covproof.model.formation`: strips and the preferred zigzag;
 - :mod:`~covproof.model.groups`: splits, subgroups and roles from shared facts;
 - :mod:`~covproof.model.memory`: what each robot has heard of the others;

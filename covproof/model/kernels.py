@@ -307,23 +307,6 @@ def sensed_links(pos, verts, counts, boxes, s_r):
     return seen
 
 
-@njit(cache=True)
-def closest_approach(pos, moves, i, j):
-    """Smallest distance of each pair (i[k], j[k]) during one linear step."""
-    m = i.shape[0]
-    out = np.empty(m)
-    for k in range(m):
-        rx = pos[i[k], 0] - pos[j[k], 0]
-        ry = pos[i[k], 1] - pos[j[k], 1]
-        dx = moves[i[k], 0] - moves[j[k], 0]
-        dy = moves[i[k], 1] - moves[j[k], 1]
-        den = dx * dx + dy * dy
-        tau = -(rx * dx + ry * dy) / (den if den > 0.0 else 1.0)
-        tau = min(1.0, max(0.0, tau))
-        out[k] = math.hypot(rx + tau * dx, ry + tau * dy)
-    return out
-
-
 # ------------------------------------------------------------------- contours
 @njit(cache=True)
 def ring_locate(ring, px, py):
@@ -372,22 +355,3 @@ def ring_point_at(ring, s):
             return (bx - ax) * f + ax, (by - ay) * f + ay
         total += length
     return ring[last, 0], ring[last, 1]
-
-
-@njit(cache=True)
-def sense_all(pos, verts, counts, boxes, rings, ring_counts, s_r):
-    """Everything every robot perceives in one call (see :func:`covproof.model.sensing.sense`).
-
-    Returns ``seen`` (N x N), the distance to and index of each robot's
-    nearest obstacle within ``s_r`` (inf and -1 where none) and the nearest
-    point of that obstacle (nan where none).
-    """
-    seen = sensed_links(pos, verts, counts, boxes, s_r)
-    dist, idx = nearest_obstacles(pos, verts, counts, boxes, s_r * (1 + 1e-9))
-    near = np.full((pos.shape[0], 2), np.nan)
-    found = np.nonzero(idx >= 0)[0]
-    if found.shape[0] > 0:
-        pts = nearest_boundary_points(pos[found], idx[found], verts, counts, rings, ring_counts)
-        for k in range(found.shape[0]):
-            near[found[k]] = pts[k]
-    return seen, dist, idx, near

@@ -136,19 +136,6 @@ class World:
         t = self.table
         return self.kernels.sensed_links(as_points(pos), t.verts, t.counts, t.boxes, float(s_r))
 
-    def sense_all(
-        self, pos: np.ndarray, s_r: float
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Sensed links, and each robot's nearest obstacle within ``s_r`` (index, distance, point).
-
-        One compiled call (:func:`covproof.model.sensing.sense` builds the
-        observation from it).
-        """
-        t = self.table
-        return self.kernels.sense_all(
-            as_points(pos), t.verts, t.counts, t.boxes, t.rings, t.ring_counts, float(s_r)
-        )
-
     def pairs_within(self, pos: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
         """Robot pairs i < j at most ``reach`` apart, in row-major (i, j) order."""
         return self.kernels.pairs_within(as_points(pos), float(reach))
