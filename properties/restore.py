@@ -22,6 +22,7 @@ miss a restoration that happens between them.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Generator
 from typing import Any
 
@@ -425,7 +426,14 @@ def check_frm(
             results.append({**row, "restored": False, "judged": False, "inside": list(enclosing)})
             continue
         if t_start >= phase.t1:
-            results.append({**row, "restored": False, "judged": False, "t_nested": t_start})
+            # The nested split rejoins only after the strip ends, or never
+            # (then CON reports it): nothing to judge (kept finite for JSON).
+            never = not math.isfinite(t_start)
+            results.append(
+                {**row, "restored": False, "judged": False, "nested_open": True}
+                if never
+                else {**row, "restored": False, "judged": False, "t_nested": t_start}
+            )
             continue
         if t_start > e.t:
             row["t_nested"] = t_start
@@ -465,14 +473,12 @@ def check_frm(
     margin = min((dist - r["travel"] for r in judged), default=None)
     inside = sum(1 for r in unjudged if "inside" in r)
     cut = sum(1 for r in unjudged if "t_next_split" in r and "inside" not in r)
-    if cut and not judged:
-        # Every rejoin was cut short (or waits on one that was): FRM has
-        # judged nothing, so it cannot hold.
-        msg = (
-            f"none of {len(results)} rejoin(s) could be judged: {cut} cut short by the group "
-            f"splitting again for another obstacle before {dist:.3g} m of travel, the rest too "
-            "close to a strip end or judged with their enclosing rejoin"
-        )
+    still_open = sum(1 for r in unjudged if "nested_open" in r)
+    reasons = _unjudged_reasons(len(unjudged) - cut - inside - still_open, cut, inside, still_open)
+    if results and not judged:
+        # Rejoins happened but none could be judged: FRM has judged nothing,
+        # so it cannot hold, whatever kept each rejoin from being judged.
+        msg = f"none of {len(results)} rejoin(s) could be judged{reasons}"
         return make_verdict("FRM", "undecided", None, {"reason": msg}, msg, details)
     if not results:
         msg = "no obstacle was passed (no rejoin): nothing to restore"
@@ -480,13 +486,19 @@ def check_frm(
         msg = f"the preferred formation (tolerance {tol:.3g} m) was restored after {len(judged)} rejoin(s) within {dist:.3g} m of travel"
         if margin is not None:
             msg += f" (margin {margin:.3g} m)"
-        if len(unjudged) > cut + inside:
-            msg += f"; {len(unjudged) - cut - inside} rejoin(s) too close to a strip end to judge"
-        if cut:
-            msg += f"; {cut} rejoin(s) not judged: the group split again (next obstacle) before restoring"
-        if inside:
-            msg += f"; {inside} nested rejoin(s) judged with their enclosing rejoin"
-        nested = sum(1 for r in results if "t_nested" in r)
+        msg += reasons
+        nested = sum(1 for r in results if "t_nested" in r and r["judged"])
         if nested:
             msg += f"; {nested} rejoin(s) judged from when the split nested in them rejoined"
     return make_verdict("FRM", "holds", margin, None, msg, details)
+
+
+def _unjudged_reasons(strip_end: int, cut: int, inside: int, still_open: int) -> str:
+    """Why rejoins were not judged, as a message tail ("" if all were)."""
+    parts = [
+        (strip_end, "rejoin(s) too close to a strip end to judge"),
+        (cut, "rejoin(s) not judged: the group split again (next obstacle) before restoring"),
+        (inside, "nested rejoin(s) judged with their enclosing rejoin"),
+        (still_open, "rejoin(s) not judged: a split nested in the group never rejoined"),
+    ]
+    return "".join(f"; {n} {text}" for n, text in parts if n)

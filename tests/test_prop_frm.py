@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from tracekit import event, make_trace, marching_formation
@@ -96,7 +98,8 @@ def test_no_obstacle_means_nothing_to_restore() -> None:
 
 def test_rejoin_too_close_to_the_strip_end_is_not_judged() -> None:
     # Rejoin 1 s (0.5 m) before the strip ends, still 1 m off: not enough
-    # travel left to restore, so FRM does not call it a violation.
+    # travel left to restore, so FRM does not call it a violation; and with
+    # no other rejoin judged it has judged nothing, so it does not hold.
     times, pos, layout, strip = marching_formation(P, 60.0, samples=201)
     pos = pos.copy()
     pos[times >= 100.0, 5, 0] += 1.0
@@ -110,7 +113,7 @@ def test_rejoin_too_close_to_the_strip_end_is_not_judged() -> None:
         event(t_end, "finish", everyone),
     ]
     v = check_frm(make_trace(pos, times, params=P, layout=layout, events=events, strips=(strip,)))
-    assert v.verdict == "holds"
+    assert v.verdict == "undecided"
     assert "too close to a strip end" in v.message
     assert v.details["rejoins"][0]["judged"] is False
 
@@ -268,7 +271,8 @@ def assert_restoration_agrees_with_dense_sampling(seed: int) -> tuple[bool, bool
         assert dev.min() > tol - 1e-9, (seed, dev.min(), tol)
         # Judged exactly when the group travelled the whole distance in the sweep.
         assert r["judged"] == bool(len(reach)), (r, travel.max(), dist)
-        assert v.verdict == ("violated" if len(reach) else "holds")
+        # Not judged, the only rejoin: nothing proven, so undecided.
+        assert v.verdict == ("violated" if len(reach) else "undecided")
     return r["restored"], r["judged"]
 
 
@@ -298,7 +302,7 @@ def test_a_group_that_splits_again_before_restoring_is_not_judged() -> None:
     # With no other rejoin judged, FRM has judged nothing: undecided, not holds.
     v = check_frm(split_again_trace(21.0, [0, 9]))
     assert v.verdict == "undecided"
-    assert "splitting again" in v.message
+    assert "the group split again" in v.message
     assert v.details["rejoins"][0]["t_next_split"] == pytest.approx(21.0)
     assert v.details["rejoins"][0]["judged"] is False
 
@@ -459,7 +463,8 @@ def test_a_strip_end_just_past_the_distance_leaves_the_rejoin_judged() -> None:
     trace, times = formation_trace(lambda t: np.where(t >= 15.0, 1.0, 0.0))
     t_end = float(times[-1])  # a sample; the one before is 0.5853 s earlier
     everyone = tuple(range(10))
-    for back, verdict in ((13.25, "violated"), (13.15, "holds")):
+    # 13.15 s before the end: not judged, the run's only rejoin, so undecided.
+    for back, verdict in ((13.25, "violated"), (13.15, "undecided")):
         events = [
             event(0, "start", everyone, strip=0),
             event(10.0, "split", (4, 5), group=[0, 9]),
@@ -607,3 +612,28 @@ def test_a_split_overlapping_the_rejoined_group_on_one_side_does_not_postpone_it
     ]
     v = check_frm(nested_trace(7, 40.0, partial))
     assert v.verdict == "violated", v.message
+
+
+@pytest.mark.parametrize(
+    "mid",
+    [
+        # the top-level split never rejoins: the nested rejoin waits on it for ever
+        [
+            event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+            event(12.0, "split", (1, 2), group=[0, 4], obstacle=1),
+            event(20.0, "rejoin", (1, 2), group=[0, 4], obstacle=1),
+        ],
+        # the nested split never rejoins: the top-level rejoin is never judged
+        [
+            event(10.0, "split", (4, 5), group=[0, 9], obstacle=0),
+            event(12.0, "split", (1, 2), group=[0, 4], obstacle=1),
+            event(20.0, "rejoin", (4, 5), group=[0, 9], obstacle=0),
+        ],
+    ],
+)
+def test_rejoins_that_wait_on_a_split_that_never_rejoins_are_not_a_holds(mid) -> None:
+    # Robot 2 (or 5) never back in formation: with no rejoin judged FRM has
+    # proven nothing (CON reports the split that never rejoined).
+    v = check_frm(nested_trace(2 if mid[-1].data["group"] == [0, 4] else 5, 99.0, mid))
+    assert v.verdict == "undecided", v.message
+    json.dumps(v.details, allow_nan=False)  # no infinite time in the details

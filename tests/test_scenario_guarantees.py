@@ -111,7 +111,7 @@ F2_OPEN = {
     "open-nested-held-at-back-n12": frozenset({"COV", "CON", "STK"}),
     # middle robot 9 beside a sliver, its neighbour hidden by the tip, its
     # contour step backwards refused by the rear rule, its partner in place
-    "open-held-at-sliver-n14": frozenset({"COV", "CON", "STK"}),
+    "open-held-at-sliver-n14": frozenset({"COV", "CON", "STK", "FRM"}),  # FRM: none judged
     # made leader 7 pinned against the second obstacle, 3.5 m from the first
     # one whose edge it is to follow (§2.3)
     "open-made-leader-pinned-n14": frozenset({"COV", "CON", "STK"}),
