@@ -35,7 +35,6 @@ from covproof.spacing import (
     nesting_sets,
     paper_min_spacing,
     split_window,
-    window_pairs,
 )
 from covproof.trace import Trace
 from covproof.verdicts import Verdict
@@ -350,9 +349,8 @@ def _window_item(params: Params, layout: Layout, cap: int) -> dict[str, Any]:
         f"{window:.3g} m along the strips; N = {params.N} nests {cap} split(s)"
     )
     if len(largest) > 1:
-        inside = set(largest)
-        pairs = [(i, j) for i, j in window_pairs(params, obs) if i in inside and j in inside]
-        gaps = [(box_gaps(obs[i].bounds, obs[j].bounds), i, j) for i, j in pairs]
+        # every pair of the set is in one window along its strip (nesting_sets)
+        gaps = [(box_gaps(obs[i].bounds, obs[j].bounds), i, j) for i, j in combinations(largest, 2)]
         (across, along), i, j = min(gaps, key=lambda g: g[0][1])
         note += (
             f"; obstacles {', '.join(map(str, largest))} in one window "

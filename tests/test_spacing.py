@@ -254,3 +254,15 @@ def test_the_fullest_strip_decides_wherever_it_lies() -> None:
     v = check_prm(_trace(P, lay))
     item = next(it for it in v.details["items"] if it["key"] == NESTING)
     assert item["value"] == 2.0 and "obstacles 1, 2 in one window" in item["note"]
+
+
+def test_a_pair_in_a_merged_last_strip_wider_than_the_strip_width_is_reported() -> None:
+    # plan_strips merges a last sliver narrower than a robot into the strip
+    # before it (here 13.4 m wide): two obstacles at its two edges, 13.21 m
+    # apart across (more than the strip width), are met by the one group
+    # sweeping it. PRM crashed here looking for the pair among the window
+    # pairs, which also ask for less than a strip width across.
+    lay = layout_of(box(13.25, 20, 13.35, 21), box(26.56, 20, 26.59, 21), field=(0, 0, 26.6, 60))
+    assert layout_outside(P, lay) == (NESTING,)
+    item = next(it for it in check_prm(_trace(P, lay)).details["items"] if it["key"] == NESTING)
+    assert "closest: 0 and 1" in item["note"]
