@@ -146,19 +146,19 @@ GROUP_DESELECT: dict[str, tuple[str, ...]] = {
 #: order and stops at the first failure, so a killed mutant costs the tests
 #: run before the killing one. Running the fastest first (durations from
 #: mutmut's stats run) makes most kills take well under a second.
-FASTEST_FIRST = '''"""Staged by tools/mutation.py: run the fastest tests first."""
+FASTEST_FIRST = """
 
-import json
-from pathlib import Path
-
-
+# Added by tools/mutation.py when staging: run the fastest tests first.
 def pytest_collection_modifyitems(items):
+    import json
+    from pathlib import Path
+
     stats = Path("mutmut-stats.json")
     if not stats.exists():
         return
     took = json.loads(stats.read_text("utf-8")).get("duration_by_test", {})
     items.sort(key=lambda item: took.get(item.nodeid, 0.0))
-'''
+"""
 
 
 def source_tree(ref: str | None) -> Path:
@@ -194,7 +194,11 @@ def stage(group: str, fresh: bool, ref: str | None = None) -> Path:
     shutil.copytree(src / "properties", where / "covproof" / "properties", ignore=ignore)
     shutil.copytree(src / "generators", where / "covproof" / "generators", ignore=ignore)
     shutil.copytree(src / "tests", where / "tests", ignore=ignore)
-    (where / "tests" / "conftest.py").write_text(FASTEST_FIRST, "utf-8")
+    # Appended, not written over: the project's conftest compiles the engine
+    # once per session (else the first simulating test compiles it inside a
+    # mutant's run, and CLI tests read the compile notice).
+    conftest = where / "tests" / "conftest.py"
+    conftest.write_text(conftest.read_text("utf-8") + FASTEST_FIRST, "utf-8")
     selected = sorted({str(p.relative_to(where)) for t in tests for p in where.glob(t)})
     left_out = DESELECT + GROUP_DESELECT.get(group, ())
     selected += [f"--deselect={d}" for d in left_out if d.split("::")[0] in selected]
