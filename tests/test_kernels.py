@@ -45,8 +45,6 @@ class Shadow:
 
     def __init__(self, monkeypatch: pytest.MonkeyPatch):
         self.calls: Counter[str] = Counter()
-        self.lowest_which = 0  # blocked segments where shapely's first hit was the lowest index
-        self.other_which = 0
         real_init = world_module.World.__init__
         shadow = self
 
@@ -94,18 +92,16 @@ class Shadow:
 
     def check_blocked_segments(self, world, got, a, b, buffer=0.0):
         mask, which = got
-        ref_mask, ref_which = world.reference.blocked_segments(a, b, buffer)
+        ref_mask, _ = world.reference.blocked_segments(a, b, buffer)
         for k in np.nonzero(mask != ref_mask)[0]:  # only a graze within rounding may differ
             seg = LineString([a[k], b[k]])
             gap = min(shapely_distance(ob, seg) for ob in world.obstacles)
             assert abs(gap - buffer) <= TOL, (a[k], b[k], buffer, gap)
         for k in np.nonzero(mask & ref_mask)[0]:
             seg = LineString([a[k], b[k]])
+            # any blocking obstacle is a right answer (the engine's runs agree,
+            # fingerprints); it must really be within the buffer
             assert shapely_distance(world.obstacles[which[k]], seg) <= buffer + TOL
-            if which[k] == ref_which[k]:
-                self.lowest_which += 1
-            else:
-                self.other_which += 1
         assert np.all(which[~mask] == -1)
 
     def check_first_approach(self, world, got, points, travel, distance):

@@ -167,9 +167,7 @@ def is_carried_back(
     """
     if move[1] >= 0.0:
         return False
-    contour = world.contour(obstacle)
-    ahead = contour.point_at(contour.locate(p) + direction * CORNER_LOOK)
-    return bool(ahead[1] < p[1])
+    return bool(point_ahead(world, obstacle, p, direction)[1] < p[1])
 
 
 def round_the_corner(
@@ -187,11 +185,15 @@ def round_the_corner(
     keeps it no nearer (the neighbour moves on), so the step is taken when
     the contour ``CORNER_LOOK`` ahead is nearer that neighbour than it is now.
     """
-    contour = world.contour(obstacle)
-    later = contour.point_at(contour.locate(p) + direction * CORNER_LOOK)
-    if math.dist(later, anchor) < math.dist(p, anchor):
+    if math.dist(point_ahead(world, obstacle, p, direction), anchor) < math.dist(p, anchor):
         return move
     return np.zeros(2)
+
+
+def point_ahead(world: World, obstacle: int, p: np.ndarray, direction: int) -> np.ndarray:
+    """The point ``CORNER_LOOK`` ahead of ``p`` along the obstacle's contour, travelling ``direction``."""
+    contour = world.contour(obstacle)
+    return contour.point_at(contour.locate(p) + direction * CORNER_LOOK)
 
 
 def limit_step(

@@ -98,8 +98,8 @@ class World:
         """Distance from each point to its nearest obstacle and that obstacle's index.
 
         Points with no obstacle within ``within`` get ``inf`` and -1 (callers
-        that only compare against a threshold pass it: the index then prunes
-        far obstacles, ten times faster when none is near).
+        that only compare against a threshold pass it: the kernel then skips
+        obstacles whose bounding box is farther, much faster when none is near).
         """
         pts = as_points(points)
         if self.n == 0:
