@@ -15,10 +15,8 @@ from dataclasses import replace
 import numpy as np
 import shapely
 
+from covproof.baseline.geometry import EPS
 from covproof.baseline.platoon import Platoon
-
-#: Heights closer than this count as equal (m).
-EPS = 1e-9
 
 
 class Cells:

@@ -34,11 +34,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from covproof.baseline.geometry import drop_collinear
+from covproof.baseline.geometry import EPS, drop_collinear
 from covproof.baseline.platoon import Platoon
-
-#: Heights closer than this count as equal (m).
-EPS = 1e-9
 
 
 class Cups:

@@ -31,7 +31,13 @@ import shapely
 
 from covproof.baseline.cells import Cells
 from covproof.baseline.cups import Cups
-from covproof.baseline.geometry import CentreObstacle, centre_obstacles, interiors, spans_at
+from covproof.baseline.geometry import (
+    EPS,
+    CentreObstacle,
+    centre_obstacles,
+    interiors,
+    spans_at,
+)
 from covproof.baseline.motion import Motion
 from covproof.baseline.platoon import Platoon
 from covproof.baseline.waypoints import WaypointLog
@@ -48,8 +54,6 @@ ALGORITHM = "rekleitis2004"
 OVERLAP_SPACING = 0.9
 #: Leaders drive this many robot diameters ahead of the coverers' pass line.
 LEAD_DIAMETERS = 2.0
-#: Heights closer than this count as equal (m).
-EPS = 1e-9
 #: Height step of the search for the last pass under a held-up extra leader (m).
 MIN_STEP = 0.02
 #: How much wider PHY's obstacle band is than the gap the robots keep (m):

@@ -19,6 +19,8 @@ from shapely.geometry import Polygon
 
 #: Circle segments per quarter turn of the buffered outlines.
 QUAD_SEGS = 8
+#: Heights closer than this count as equal (m).
+EPS = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
