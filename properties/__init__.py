@@ -111,8 +111,9 @@ def check_all(trace: Trace, codes: tuple[str, ...] = DEFAULT_CODES) -> tuple[Ver
     for code in CODES:
         if code not in codes:
             continue
-        if code == "SPD" and "COV" in verdicts and trace.algorithm in APPLIES["SPD"]:
-            # SPD needs COV's verdict: reuse it rather than certify coverage twice.
+        if code == "SPD" and "COV" in verdicts:
+            # SPD needs COV's verdict: reuse it rather than certify coverage
+            # twice (check_spd itself answers "not applicable" off the paper).
             verdicts[code] = check_spd(trace, cov=verdicts["COV"])
         else:
             verdicts[code] = check_one(trace, code)

@@ -72,8 +72,10 @@ def judge_spd(paper: Trace, paper_cov: Verdict, baseline: Trace) -> Verdict:
 def check_spd(trace: Trace, cov: Verdict | None = None) -> Verdict:
     """SPD on one trace: simulate the other run (the baseline) on the same field and compare.
 
-    ``cov`` is the trace's COV verdict if the caller has it already;
-    otherwise it is certified here.
+    ``cov`` is the trace's COV verdict if the caller has it already (from
+    :func:`~covproof.properties.check_one`, which would read a model-limit
+    stop as undecided; the paper's model writes none); otherwise it is
+    certified here.
     """
     if trace.algorithm != "paper":
         return not_applicable(
