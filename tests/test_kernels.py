@@ -18,7 +18,7 @@ from collections import Counter
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
 from shapely_world import World as ShapelyWorld
@@ -244,10 +244,13 @@ def test_first_link_change_agrees_with_shapely(polys, links, travel, wobble):
     try:
         want = ref.first_link_change(a, b, blocked, travel, wobble)
     except ValueError:
-        # The shapely code fails when every obstacle near the links is blocked
-        # and shrinks away; then each blocked link may clear at once.
-        assert blocked.all() and got == 0.0
-        return
+        # The shapely code fails (a numpy broadcast) when the obstacles near
+        # the blocked links shrink away. If every link is blocked, each may
+        # clear at once: 0. Otherwise the reference has no answer to compare.
+        if blocked.all():
+            assert got == 0.0
+            return
+        assume(False)
     assert got == want or abs(got - want) <= 1e-7, (
         got,
         want,
