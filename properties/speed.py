@@ -50,14 +50,16 @@ def judge_spd(paper: Trace, paper_cov: Verdict, baseline: Trace) -> Verdict:
         )
         return make_verdict("SPD", "undecided", None, {**witness, "reason": msg}, msg)
     if t_base is None:
-        # Slower only if it was still going when the paper finished, or stuck
-        # for good; a trace that merely ends earlier proves nothing.
-        if baseline.events_of("stuck") or float(baseline.times[-1]) > t_paper:
+        # Slower only if it was still going when the paper finished. A trace
+        # that ends earlier proves nothing, also when it ends stuck: the
+        # baseline model stalling is not Rekleitis et al.'s algorithm being slow.
+        if float(baseline.times[-1]) > t_paper:
             msg = f"paper finished at {t_paper:.1f} s with every point sensed; the baseline never finished"
             return make_verdict("SPD", "holds", None, witness, msg)
+        how = "stuck" if baseline.events_of("stuck") else "without finishing"
         msg = (
             f"paper finished at {t_paper:.1f} s; the baseline's trace ends at "
-            f"{float(baseline.times[-1]):.1f} s without finishing or getting stuck, so no comparison"
+            f"{float(baseline.times[-1]):.1f} s {how}, so no comparison"
         )
         return make_verdict("SPD", "undecided", None, {**witness, "reason": msg}, msg)
     margin = t_base - t_paper

@@ -138,12 +138,19 @@ def test_spd_a_baseline_trace_that_merely_ends_early_decides_nothing() -> None:
     assert judge_spd(finished_at(40.0), COV_HOLDS, ended).verdict == "holds"
 
 
-def test_spd_a_baseline_stopped_without_the_model_limit_counts_as_slower() -> None:
+def test_spd_a_baseline_stuck_counts_as_slower_only_if_still_going_when_the_paper_finished() -> (
+    None
+):
     stopped = replace(
         finished_at(50.0, "rekleitis2004"),
         events=(event(50.0, "stuck", (0, 1), reason="cell"),),
     )
+    # Stuck at 50 s, the paper done at 100 s: the baseline model stalled,
+    # which says nothing about the 2004 algorithm's speed.
     v = judge_spd(finished_at(100.0), COV_HOLDS, stopped)
+    assert v.verdict == "undecided" and "stuck" in v.message
+    # Stuck at 50 s, the paper done at 40 s: it was slower either way.
+    v = judge_spd(finished_at(40.0), COV_HOLDS, stopped)
     assert v.verdict == "holds" and v.margin is None
     assert v.witness["baseline_finish"] is None
     # Unfinished paper runs and COV failures violate whatever the baseline did.
